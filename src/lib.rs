@@ -1,0 +1,18 @@
+//! # seamark
+//!
+//! A pure-Rust fiducial-marker detector for underwater robots: ArUco / AprilTag markers, including
+//! the inverted (white-on-black) 3D binary markers used on offshore structures, with the
+//! underwater pre-processing methods of the field literature, bit-for-bit with OpenCV 4.14.
+//!
+//! The library is a pipeline; data flows one way through one module per stage:
+//! image → decode → preprocess → binarize → contours → candidates → decode bits → refine → pose.
+//! No stage touches files or threads (rayon is used only behind the `parallel` feature), so the
+//! library runs unchanged in WebAssembly.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod dictionary;
+mod error;
+
+pub use dictionary::{Dictionary, PredefinedDictionary};
+pub use error::Error;

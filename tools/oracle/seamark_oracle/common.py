@@ -1,0 +1,59 @@
+"""Shared helpers: paths, canonical JSON, hashing, the portable PRNG shared with the Rust tests."""
+
+import hashlib
+import json
+import os
+
+import numpy as np
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+FIXTURES = os.path.join(ROOT, "tests", "fixtures")
+GOLDEN = os.path.join(FIXTURES, "golden")
+DICTIONARIES = os.path.join(ROOT, "dictionaries")
+
+
+def rel(path):
+    """Path relative to the repository root, with forward slashes."""
+    return os.path.relpath(path, ROOT).replace(os.sep, "/")
+
+
+def write_bytes(path, data):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+def write_text(path, text):
+    write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path, obj):
+    """Canonical JSON: sorted keys, one space indent, Python's shortest round-trip floats."""
+    write_text(path, json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n")
+
+
+def sha256(data):
+    if isinstance(data, np.ndarray):
+        data = np.ascontiguousarray(data).tobytes()
+    return hashlib.sha256(data).hexdigest()
+
+
+def f32(v):
+    """A float32 as the exact double it represents (prints as the shortest round-trip decimal)."""
+    return float(np.float32(v))
+
+
+# ---------------------------------------------------------------------------------------------
+# SplitMix64, counter form: word i of stream `seed` is splitmix64(seed + (i + 1) * GOLDEN_GAMMA).
+# tests/common/prng.rs implements the same function; the random-image parity tests depend on it.
+GOLDEN_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+
+
+def splitmix64(seed, count, start=0):
+    """`count` consecutive SplitMix64 outputs of stream `seed`, starting at word `start`."""
+    with np.errstate(over="ignore"):
+        i = np.arange(start + 1, start + count + 1, dtype=np.uint64)
+        z = np.uint64(seed) + i * GOLDEN_GAMMA
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return z ^ (z >> np.uint64(31))
