@@ -7,10 +7,12 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import dictionaries
+from seamark_oracle import corpus, dictionaries, random_images
 
 STAGES = {
     "dictionaries": dictionaries.export,
+    "corpus": corpus.export,
+    "random_images": random_images.export,
 }
 
 

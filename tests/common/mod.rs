@@ -1,0 +1,113 @@
+//! Shared by the integration tests: the fixture manifest, golden files, hashing, and the random
+//! images the oracle also generates (tools/oracle/seamark_oracle/random_images.py).
+#![allow(dead_code)]
+
+pub mod random_images;
+
+use serde::Deserialize;
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The repository root.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `tests/fixtures/golden/<name>`.
+pub fn golden_path(name: &str) -> PathBuf {
+    root().join("tests/fixtures/golden").join(name)
+}
+
+/// Reads and parses a golden JSON file; a missing or malformed golden fails the test.
+pub fn read_golden<T: for<'de> Deserialize<'de>>(name: &str) -> T {
+    let path = golden_path(name);
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read golden {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("malformed golden {}: {e}", path.display()))
+}
+
+/// One fixture of tests/fixtures/manifest.json.
+#[derive(Debug, Clone, Deserialize)]
+pub struct Fixture {
+    pub name: String,
+    pub file: String,
+    pub kind: String,
+    pub licence: String,
+    pub width: u32,
+    pub height: u32,
+    pub channels: u32,
+    pub bit_depth: u32,
+    #[serde(default)]
+    pub dictionary: Option<String>,
+    #[serde(default)]
+    pub markers: Vec<TruthMarker>,
+    #[serde(default)]
+    pub orientation: Option<u16>,
+}
+
+/// A marker the synthetic scene generator drew (ground truth, OpenCV's corner convention).
+#[derive(Debug, Clone, Deserialize)]
+pub struct TruthMarker {
+    pub id: u32,
+    pub inverted: bool,
+    pub corners: [[f64; 2]; 4],
+}
+
+impl Fixture {
+    pub fn path(&self) -> PathBuf {
+        root().join(&self.file)
+    }
+
+    pub fn is_jpeg(&self) -> bool {
+        let f = self.file.to_ascii_lowercase();
+        f.ends_with(".jpg") || f.ends_with(".jpeg")
+    }
+}
+
+#[derive(Deserialize)]
+struct Manifest {
+    fixtures: Vec<Fixture>,
+}
+
+/// Every fixture, sorted by name.
+pub fn fixtures() -> Vec<Fixture> {
+    let path = root().join("tests/fixtures/manifest.json");
+    let text = std::fs::read_to_string(&path).expect("tests/fixtures/manifest.json");
+    let m: Manifest = serde_json::from_str(&text).expect("manifest.json");
+    m.fixtures
+}
+
+/// OpenCV's gray image of a fixture, as recorded in golden/gray.json.
+#[derive(Debug, Clone, Deserialize)]
+pub struct GrayGolden {
+    pub width: u32,
+    pub height: u32,
+    pub sha256: String,
+    pub opencv: String,
+    pub imread_grayscale_sha256: String,
+    #[serde(default)]
+    pub pixels: Option<String>,
+    /// For JPEG fixtures: OpenCV's decoded gray image, stored losslessly.
+    #[serde(default)]
+    pub png: Option<String>,
+}
+
+pub fn gray_goldens() -> BTreeMap<String, GrayGolden> {
+    read_golden("gray.json")
+}
+
+/// Lower-case hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Decodes a PNG that holds 8-bit gray pixels (the oracle's `gray/*.png`), without seamark.
+pub fn read_gray_png(path: &Path) -> image::GrayImage {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    match img {
+        image::DynamicImage::ImageLuma8(g) => g,
+        other => panic!("{}: expected 8-bit gray PNG, got {:?}", path.display(), other.color()),
+    }
+}
