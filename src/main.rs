@@ -1,11 +1,8 @@
-//! The `seamark` command line: argument parsing and wiring only; every algorithm is in the library.
+//! The `seamark` command line: argument parsing and wiring only; every algorithm is in the
+//! library.
 
-fn main() {
-    std::process::exit(seamark_cli::run());
-}
+mod cli;
 
-mod seamark_cli {
-    pub fn run() -> i32 {
-        0
-    }
+fn main() -> std::process::ExitCode {
+    cli::run()
 }

@@ -28,8 +28,16 @@ fn random_images_match_the_oracle() {
     for i in 0..random_images::COUNT {
         let g = &golden.images[&i.to_string()];
         let (img, kind) = random_images::generate(i);
-        assert_eq!((img.width(), img.height(), kind), (g.width, g.height, g.kind.as_str()), "image {i}");
-        assert_eq!(common::sha256_hex(img.as_raw()), g.sha256, "image {i} pixels");
+        assert_eq!(
+            (img.width(), img.height(), kind),
+            (g.width, g.height, g.kind.as_str()),
+            "image {i}"
+        );
+        assert_eq!(
+            common::sha256_hex(img.as_raw()),
+            g.sha256,
+            "image {i} pixels"
+        );
     }
 }
 
@@ -37,13 +45,22 @@ fn random_images_match_the_oracle() {
 fn every_fixture_has_a_gray_golden_and_exists() {
     let fixtures = common::fixtures();
     let gray = common::gray_goldens();
-    assert!(fixtures.len() >= 60, "corpus has {} fixtures", fixtures.len());
+    assert!(
+        fixtures.len() >= 60,
+        "corpus has {} fixtures",
+        fixtures.len()
+    );
     for f in &fixtures {
         assert!(f.path().is_file(), "{} missing", f.file);
-        let g = gray.get(&f.name).unwrap_or_else(|| panic!("{} has no gray golden", f.name));
+        let g = gray
+            .get(&f.name)
+            .unwrap_or_else(|| panic!("{} has no gray golden", f.name));
         assert_eq!((g.width, g.height), (f.width, f.height), "{}", f.name);
         if f.is_jpeg() {
-            let png = g.png.as_ref().unwrap_or_else(|| panic!("{}: JPEG without gray PNG", f.name));
+            let png = g
+                .png
+                .as_ref()
+                .unwrap_or_else(|| panic!("{}: JPEG without gray PNG", f.name));
             let img = common::read_gray_png(&common::root().join(png));
             assert_eq!(common::sha256_hex(img.as_raw()), g.sha256, "{}", f.name);
         }

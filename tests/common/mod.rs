@@ -24,7 +24,8 @@ pub fn read_golden<T: for<'de> Deserialize<'de>>(name: &str) -> T {
     let path = golden_path(name);
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read golden {}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("malformed golden {}: {e}", path.display()))
+    serde_json::from_str(&text)
+        .unwrap_or_else(|e| panic!("malformed golden {}: {e}", path.display()))
 }
 
 /// One fixture of tests/fixtures/manifest.json.
@@ -108,6 +109,10 @@ pub fn read_gray_png(path: &Path) -> image::GrayImage {
     let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     match img {
         image::DynamicImage::ImageLuma8(g) => g,
-        other => panic!("{}: expected 8-bit gray PNG, got {:?}", path.display(), other.color()),
+        other => panic!(
+            "{}: expected 8-bit gray PNG, got {:?}",
+            path.display(),
+            other.color()
+        ),
     }
 }

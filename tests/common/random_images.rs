@@ -5,7 +5,15 @@ pub const COUNT: usize = 240;
 const SEED_BASE: u64 = 0x5EA3_A4C0_0000_0000;
 const PIXEL_STREAM: u64 = 0xA5A5_A5A5;
 const BLOCK_STREAM: u64 = 0x5A5A_5A5A;
-pub const KINDS: [&str; 7] = ["uniform", "narrow", "gradient", "blocks", "binary", "constant", "two_level"];
+pub const KINDS: [&str; 7] = [
+    "uniform",
+    "narrow",
+    "gradient",
+    "blocks",
+    "binary",
+    "constant",
+    "two_level",
+];
 
 /// Word `i` (from 0) of SplitMix64 stream `seed`.
 pub fn splitmix64(seed: u64, i: u64) -> u64 {
@@ -39,7 +47,9 @@ pub fn generate(i: usize) -> (image::GrayImage, &'static str) {
         let v: u64 = match kind {
             "uniform" => pixel(x, y) & 255,
             "narrow" => (r[4] % 256 + pixel(x, y) % (r[5] % 32 + 1)).min(255),
-            "gradient" => (((x * (r[4] % 512) + y * (r[5] % 512)) >> 6) + (pixel(x, y) & 15)).min(255),
+            "gradient" => {
+                (((x * (r[4] % 512) + y * (r[5] % 512)) >> 6) + (pixel(x, y) & 15)).min(255)
+            }
             "blocks" => block(x, y) & 255,
             "two_level" => {
                 let lo = r[5] % 128;

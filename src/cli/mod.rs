@@ -1,0 +1,69 @@
+//! Command-line shell over the library. Exit status: 0 on success, 2 on any error (bad
+//! arguments, unreadable or invalid input), with a message on stderr.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod dictionaries;
+
+/// seamark: fiducial-marker detection for underwater robots (ArUco, AprilTag and inverted 3D
+/// binary markers), bit-for-bit with OpenCV 4.14.
+#[derive(Parser, Debug)]
+#[command(name = "seamark", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List the predefined dictionaries (OpenCV name, short name, marker size, markers,
+    /// correction bits), or print one dictionary's markers.
+    Dictionaries(dictionaries::Args),
+}
+
+/// A failure the CLI reports on stderr before exiting with status 2.
+#[derive(Debug)]
+pub enum CliError {
+    /// A message for the user.
+    Message(String),
+    /// stdout was closed by the reader (`seamark ... | head`): stop quietly.
+    BrokenPipe,
+}
+
+impl From<String> for CliError {
+    fn from(e: String) -> Self {
+        CliError::Message(e)
+    }
+}
+
+impl From<seamark::Error> for CliError {
+    fn from(e: seamark::Error) -> Self {
+        CliError::Message(e.to_string())
+    }
+}
+
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            CliError::BrokenPipe
+        } else {
+            CliError::Message(e.to_string())
+        }
+    }
+}
+
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dictionaries(args) => dictionaries::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(CliError::BrokenPipe) => ExitCode::SUCCESS,
+        Err(CliError::Message(msg)) => {
+            eprintln!("seamark: error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
