@@ -13,6 +13,9 @@
 
 pub mod dictionary;
 mod error;
+pub mod filestorage;
+pub mod params;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
+pub use params::{CornerRefineMethod, DetectorParameters};
