@@ -14,8 +14,10 @@
 pub mod dictionary;
 mod error;
 pub mod filestorage;
+pub mod method;
 pub mod params;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
+pub use method::{Method, Select};
 pub use params::{CornerRefineMethod, DetectorParameters};
