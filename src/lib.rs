@@ -13,6 +13,7 @@
 
 pub mod dictionary;
 mod error;
+pub mod pose;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;

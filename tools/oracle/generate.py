@@ -7,10 +7,11 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import dictionaries
+from seamark_oracle import dictionaries, pose
 
 STAGES = {
     "dictionaries": dictionaries.export,
+    "pose": pose.export,
 }
 
 
