@@ -16,12 +16,13 @@
 //! Everything takes data, not paths: parsers take the text and a display name for messages.
 
 pub mod camera;
-// pub mod camera_file;
+pub mod camera_file;
 pub mod ippe;
 pub mod pnp;
 pub mod rotation;
 
 pub use camera::{Camera, Distortion, ImagePoint, ImageSizeCheck, IntrinsicsSource};
+pub use camera_file::{ExifIntrinsics, intrinsics_from_exif, parse_camera_file};
 pub use ippe::{IppeSolution, solve_ippe, solve_ippe_square, square_object_points};
 pub use pnp::{solve_pnp_iterative, solve_pnp_refine};
 
