@@ -92,8 +92,8 @@ pub fn solve_ippe_square<P: ImagePoint>(
     let object3d = square_object_points(marker_length);
     let h = homography_from_square_points(&normalized, half)?;
     let (ma, mb) = solve_canonical_form(&object2d, &normalized, &h)?;
-    let ma = Pose::from_rotation_tvec(ma.0, ma.1);
-    let mb = Pose::from_rotation_tvec(mb.0, mb.1);
+    let ma = Pose::from_rotation_tvec(orthonormalize(&ma.0), ma.1);
+    let mb = Pose::from_rotation_tvec(orthonormalize(&mb.0), mb.1);
     Ok(finish(camera, &object3d, &normalized, corners, ma, mb))
 }
 
@@ -130,7 +130,7 @@ pub fn solve_ippe<P: ImagePoint>(
     let (ma, mb) = solve_canonical_form(&canonical, &normalized, &h)?;
     // Back from the canonical frame: M = M_canon · M_model→canon.
     let compose = |(r, t): (Mat3, [f64; 3])| {
-        let rot = mat_mul(&r, &m2c.0);
+        let rot = orthonormalize(&mat_mul(&r, &m2c.0));
         let tt = super::rotation::mat_vec(&r, m2c.1);
         Pose::from_rotation_tvec(rot, [tt[0] + t[0], tt[1] + t[1], tt[2] + t[2]])
     };
@@ -144,6 +144,18 @@ pub fn solve_ippe<P: ImagePoint>(
         ma,
         mb,
     ))
+}
+
+/// One Björck–Bowie step `R ← R (3I − RᵀR)/2` towards the nearest rotation. IPPE's rotations
+/// are orthonormal up to the conditioning of `√(1 − r̃₀₀² − r̃₁₀²)` (1e-12 and worse when an
+/// in-plane axis is nearly perpendicular to the viewing ray); the step squares that error and
+/// moves the matrix by no more than it.
+fn orthonormalize(r: &Mat3) -> Mat3 {
+    let rtr = mat_mul(&super::rotation::transpose(r), r);
+    let k: Mat3 = std::array::from_fn(|i| {
+        std::array::from_fn(|j| 0.5 * (if i == j { 3.0 } else { 0.0 } - rtr[i][j]))
+    });
+    mat_mul(r, &k)
 }
 
 fn check_finite<P: ImagePoint>(points: &[P]) -> Result<(), Error> {

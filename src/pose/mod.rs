@@ -24,7 +24,7 @@ pub mod rotation;
 pub use camera::{Camera, Distortion, ImagePoint, ImageSizeCheck, IntrinsicsSource};
 pub use camera_file::{ExifIntrinsics, intrinsics_from_exif, parse_camera_file};
 pub use ippe::{IppeSolution, solve_ippe, solve_ippe_square, square_object_points};
-pub use pnp::{solve_pnp_iterative, solve_pnp_refine};
+pub use pnp::{refine_gauss_newton, solve_pnp_iterative, solve_pnp_refine};
 
 use rotation::{Mat3, mat_vec, quaternion_from_matrix, rodrigues_to_matrix, transpose};
 

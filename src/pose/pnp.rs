@@ -589,6 +589,125 @@ fn solve_normal6(a: &SMatrix<f64, 6, 6>, b: &SVector<f64, 6>) -> SVector<f64, 6>
     solve_pinv6(a, b)
 }
 
+type M6 = SMatrix<f64, 6, 6>;
+type V6 = SVector<f64, 6>;
+
+/// `JᵀJ`, `Jᵀe` and `‖e‖` of the pixel residuals `e = project(param) − image`.
+fn normal_equations(
+    camera: &Camera,
+    object_points: &[[f64; 3]],
+    image: &[[f64; 2]],
+    param: &V6,
+    proj: &mut Vec<[f64; 2]>,
+    jac: &mut Vec<[[f64; 6]; 2]>,
+) -> (M6, V6, f64) {
+    camera.project_points_with_jacobian(
+        object_points,
+        [param[0], param[1], param[2]],
+        [param[3], param[4], param[5]],
+        proj,
+        jac,
+    );
+    let mut jtj = M6::zeros();
+    let mut jte = V6::zeros();
+    let mut norm2 = 0.0;
+    for ((p, m), jr) in proj.iter().zip(image).zip(jac.iter()) {
+        for (c, row) in jr.iter().enumerate() {
+            let e = p[c] - m[c];
+            norm2 += e * e;
+            for a in 0..6 {
+                jte[a] += row[a] * e;
+                for b in a..6 {
+                    jtj[(a, b)] += row[a] * row[b];
+                }
+            }
+        }
+    }
+    for a in 0..6 {
+        for b in 0..a {
+            jtj[(a, b)] = jtj[(b, a)];
+        }
+    }
+    (jtj, jte, norm2.sqrt())
+}
+
+/// `‖project(param) − image‖₂`.
+fn residual_norm(
+    camera: &Camera,
+    object_points: &[[f64; 3]],
+    image: &[[f64; 2]],
+    param: &V6,
+) -> f64 {
+    let r = rodrigues_to_matrix([param[0], param[1], param[2]]);
+    let mut s = 0.0;
+    for (o, m) in object_points.iter().zip(image) {
+        let q = mat_vec(&r, *o);
+        let p = camera.project_camera_point([q[0] + param[3], q[1] + param[4], q[2] + param[5]]);
+        s += (p[0] - m[0]) * (p[0] - m[0]) + (p[1] - m[1]) * (p[1] - m[1]);
+    }
+    s.sqrt()
+}
+
+/// Polishes a pose to the least-squares optimum of the pixel reprojection error by undamped
+/// Gauss–Newton steps (at most 10, each kept only if it lowers the error; it stops when a step no
+/// longer does). Not an OpenCV function: `SOLVEPNP_ITERATIVE` stops as soon as a step changes
+/// the parameters by less than `FLT_EPSILON` (relative), which on noise-free corners leaves
+/// errors of order 1e-9..1e-8; this removes them (changing OpenCV's result by that much).
+pub fn refine_gauss_newton<P: ImagePoint>(
+    camera: &Camera,
+    object_points: &[[f64; 3]],
+    image_points: &[P],
+    initial: &Pose,
+) -> Result<PoseSolution, Error> {
+    let n = object_points.len();
+    if n < 3 || n != image_points.len() {
+        return Err(Error::InvalidArgument(format!(
+            "Gauss–Newton refinement needs at least 3 point pairs; got {n} object and {} image points",
+            image_points.len()
+        )));
+    }
+    let image: Vec<[f64; 2]> = image_points.iter().map(|p| p.xy()).collect();
+    let mut param = V6::new(
+        initial.rvec[0],
+        initial.rvec[1],
+        initial.rvec[2],
+        initial.tvec[0],
+        initial.tvec[1],
+        initial.tvec[2],
+    );
+    if param
+        .iter()
+        .chain(image.iter().flatten())
+        .chain(object_points.iter().flatten())
+        .any(|v| !v.is_finite())
+    {
+        return Err(Error::InvalidArgument(
+            "points and the initial pose must be finite".into(),
+        ));
+    }
+    let (mut proj, mut jac) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for _ in 0..10 {
+        let (jtj, jte, norm) =
+            normal_equations(camera, object_points, &image, &param, &mut proj, &mut jac);
+        let next = param - solve_normal6(&jtj, &jte);
+        let better = residual_norm(camera, object_points, &image, &next) < norm;
+        if !better {
+            break;
+        }
+        param = next;
+    }
+    let pose = Pose::from_rvec_tvec(
+        [param[0], param[1], param[2]],
+        [param[3], param[4], param[5]],
+    );
+    let reprojection_error =
+        camera.rms_reprojection_error(object_points, image_points, &pose.rotation, pose.tvec);
+    Ok(PoseSolution {
+        pose,
+        reprojection_error,
+    })
+}
+
 /// OpenCV's `LevMarq` (C++ class in `calibration.cpp`, used by `findExtrinsicCameraParams2` with
 /// `completeSymmFlag = true`, `TermCriteria(EPS + COUNT, 20, FLT_EPSILON)`), on the pixel
 /// reprojection error of `(rvec, tvec)`.
@@ -599,54 +718,14 @@ fn levmarq_refine(
     rvec: &mut [f64; 3],
     tvec: &mut [f64; 3],
 ) {
-    type M6 = SMatrix<f64, 6, 6>;
-    type V6 = SVector<f64, 6>;
     let mut param = V6::new(rvec[0], rvec[1], rvec[2], tvec[0], tvec[1], tvec[2]);
     let mut proj = Vec::with_capacity(object_points.len());
     let mut jac = Vec::with_capacity(object_points.len());
 
-    // Residuals and the normal equations at `param`.
     let eval_j = |param: &V6, proj: &mut Vec<[f64; 2]>, jac: &mut Vec<[[f64; 6]; 2]>| {
-        camera.project_points_with_jacobian(
-            object_points,
-            [param[0], param[1], param[2]],
-            [param[3], param[4], param[5]],
-            proj,
-            jac,
-        );
-        let mut jtj = M6::zeros();
-        let mut jte = V6::zeros();
-        let mut norm2 = 0.0;
-        for ((p, m), jr) in proj.iter().zip(image).zip(jac.iter()) {
-            for (c, row) in jr.iter().enumerate() {
-                let e = p[c] - m[c];
-                norm2 += e * e;
-                for a in 0..6 {
-                    jte[a] += row[a] * e;
-                    for b in a..6 {
-                        jtj[(a, b)] += row[a] * row[b];
-                    }
-                }
-            }
-        }
-        for a in 0..6 {
-            for b in 0..a {
-                jtj[(a, b)] = jtj[(b, a)];
-            }
-        }
-        (jtj, jte, norm2.sqrt())
+        normal_equations(camera, object_points, image, param, proj, jac)
     };
-    let err_norm = |param: &V6| -> f64 {
-        let r = rodrigues_to_matrix([param[0], param[1], param[2]]);
-        let mut s = 0.0;
-        for (o, m) in object_points.iter().zip(image) {
-            let q = mat_vec(&r, *o);
-            let p =
-                camera.project_camera_point([q[0] + param[3], q[1] + param[4], q[2] + param[5]]);
-            s += (p[0] - m[0]) * (p[0] - m[0]) + (p[1] - m[1]) * (p[1] - m[1]);
-        }
-        s.sqrt()
-    };
+    let err_norm = |param: &V6| residual_norm(camera, object_points, image, param);
     let step = |prev: &V6, jtj: &M6, jte: &V6, lambda_lg10: i32| -> V6 {
         let lambda = (f64::from(lambda_lg10) * std::f64::consts::LN_10).exp();
         let mut a = *jtj;

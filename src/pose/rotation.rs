@@ -145,12 +145,13 @@ pub fn matrix_to_rodrigues(m: &Mat3) -> [f64; 3] {
         _ => return [0.0; 3],
     };
     let r: Mat3 = std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]));
-    orthonormal_to_rodrigues(&r)
+    orthonormal_to_rodrigues_opencv(&r)
 }
 
 /// The rotation vector of a matrix that is already a rotation (orthonormal to rounding), by the
-/// formulas of `cv::Rodrigues` without its SVD re-orthonormalisation.
-pub fn orthonormal_to_rodrigues(r: &Mat3) -> [f64; 3] {
+/// formulas of `cv::Rodrigues` without its SVD re-orthonormalisation (so exactly OpenCV's values
+/// for an orthonormal input, including its rounding of rotations below 1e-5 rad to 0).
+pub fn orthonormal_to_rodrigues_opencv(r: &Mat3) -> [f64; 3] {
     let mut v = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
     let s = ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * 0.25).sqrt();
     let c = ((r[0][0] + r[1][1] + r[2][2] - 1.0) * 0.5).clamp(-1.0, 1.0);
@@ -177,6 +178,54 @@ pub fn orthonormal_to_rodrigues(r: &Mat3) -> [f64; 3] {
     }
     let vth = theta / (2.0 * s);
     [v[0] * vth, v[1] * vth, v[2] * vth]
+}
+
+/// The rotation vector of a rotation matrix (orthonormal to rounding), accurate at every angle:
+/// the angle is `atan2(sin θ, cos θ)` from the antisymmetric part and the trace; below 2π/3 the
+/// axis comes from the antisymmetric part, above from the symmetric part `(R + Rᵀ)/2 − cos θ·I =
+/// (1 − cos θ)·n nᵀ` (with the sign of the antisymmetric part), so there is no loss of precision
+/// near π (markers seen face-on) or near 0. It agrees with `cv::Rodrigues` to ~1e-8 near π and to
+/// rounding elsewhere, except that OpenCV returns 0 for rotations below 1e-5 rad.
+pub fn orthonormal_to_rodrigues(r: &Mat3) -> [f64; 3] {
+    let v = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
+    let s = 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let c = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0);
+    let theta = s.atan2(c);
+    if c > -0.5 {
+        // θ < 2π/3: rvec = v/2 · θ/sin θ; θ/sin θ → 1 as θ → 0 (1 + θ²/6 + …).
+        let k = if s < 1e-8 {
+            0.5 * (1.0 + theta * theta / 6.0)
+        } else {
+            0.5 * theta / s
+        };
+        return [v[0] * k, v[1] * k, v[2] * k];
+    }
+    // Symmetric part: B = (R + Rᵀ)/2 − c·I = (1 − c) n nᵀ; take its largest column.
+    let b: Mat3 = std::array::from_fn(|i| {
+        std::array::from_fn(|j| 0.5 * (r[i][j] + r[j][i]) - if i == j { c } else { 0.0 })
+    });
+    let i = if b[0][0] >= b[1][1] && b[0][0] >= b[2][2] {
+        0
+    } else if b[1][1] >= b[2][2] {
+        1
+    } else {
+        2
+    };
+    let mut n = [b[0][i], b[1][i], b[2][i]];
+    let nn = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if nn.is_nan() || nn <= 0.0 {
+        return [0.0; 3];
+    }
+    // v = 2 sin θ · n: orient n along v (at exactly π either sign is the same rotation).
+    let sign = if n[0] * v[0] + n[1] * v[1] + n[2] * v[2] < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    for x in &mut n {
+        *x *= sign * theta / nn;
+    }
+    n
 }
 
 /// The unit quaternion `[w, x, y, z]` (with `w ≥ 0`) of a rotation matrix (Shepperd's method:
