@@ -486,3 +486,82 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
     let n = dot(a, a).sqrt();
     [a[0] / n, a[1] / n, a[2] / n]
 }
+
+fn any_coord() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -5000.0f64..5000.0,
+        prop::sample::select(vec![
+            0.0,
+            -0.0,
+            1e-300,
+            -1e300,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            320.0
+        ]),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// No input makes the solvers panic: arbitrary (also degenerate, duplicate, non-finite) points
+    /// give a pose or an error, and a pose that is returned is finite.
+    #[test]
+    fn solvers_never_panic(
+        pts in prop::collection::vec((any_coord(), any_coord()), 0..9),
+        obj in prop::collection::vec((any_coord(), any_coord(), any_coord()), 0..9),
+        length in any_coord(),
+        camera in camera_strategy(true),
+        dup in any::<bool>(),
+    ) {
+        let mut img: Vec<[f64; 2]> = pts.iter().map(|&(x, y)| [x, y]).collect();
+        if dup && img.len() > 1 {
+            img[1] = img[0];
+        }
+        let obj: Vec<[f64; 3]> = obj.iter().map(|&(x, y, z)| [x, y, z]).collect();
+        if img.len() >= 4 {
+            let c = [img[0], img[1], img[2], img[3]];
+            if let Ok(s) = solve_ippe_square(&camera, length, &c) {
+                for sol in &s.solutions {
+                    prop_assert!(sol.pose.tvec.iter().all(|v| v.is_finite()));
+                }
+            }
+            let c32 = c.map(|p| [p[0] as f32, p[1] as f32]);
+            let _ = solve_ippe_square(&camera, length, &c32);
+        }
+        let n = img.len().min(obj.len());
+        let _ = seamark::pose::solve_ippe(&camera, &obj[..n], &img[..n]);
+        if let Ok(s) = solve_pnp_iterative(&camera, &obj[..n], &img[..n]) {
+            prop_assert!(s.pose.rvec.iter().chain(&s.pose.tvec).all(|v| v.is_finite()));
+        }
+        let guess = Pose::from_rvec_tvec([3.0, 0.1, 0.0], [0.0, 0.0, 1.0]);
+        let _ = solve_pnp_refine(&camera, &obj[..n], &img[..n], &guess);
+        let _ = refine_gauss_newton(&camera, &obj[..n], &img[..n], &guess);
+        let _ = camera.undistort_points(&img);
+        let _ = camera.project_points(&obj, [length, 0.0, 1.0], [0.0, 0.0, length]);
+    }
+
+    /// Camera-file parsers return a camera or an error for any text.
+    #[test]
+    fn camera_file_parser_never_panics(
+        text in prop_oneof![
+            ".{0,200}",
+            "[ \\[\\]{}:,#\\-\"'!a-z0-9.\\n]{0,300}",
+            Just("%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 2., 0., 1., 3., 0., 0., 1. ]\ndistortion_coefficients: [0,0,0,0]\n".to_string()),
+        ],
+        cut in 0usize..400,
+    ) {
+        let mut t = text.clone();
+        let mut c = cut.min(t.len());
+        while !t.is_char_boundary(c) {
+            c -= 1;
+        }
+        t.truncate(c);
+        let _ = seamark::pose::parse_camera_file(&t, "fuzz");
+        let _ = seamark::pose::parse_camera_file(&text, "fuzz");
+        let deep = "[".repeat(cut) + &"]".repeat(cut);
+        let _ = seamark::pose::parse_camera_file(&format!("camera_matrix: {deep}\n"), "deep");
+    }
+}

@@ -443,7 +443,11 @@ mod yaml {
         if lines.is_empty() {
             return Err((1, "the file is empty".into()));
         }
-        let mut p = Parser { lines, idx: 0 };
+        let mut p = Parser {
+            lines,
+            idx: 0,
+            depth: 0,
+        };
         let indent = p.lines[0].indent;
         let root = p.block(indent)?;
         if p.idx < p.lines.len() {
@@ -456,6 +460,7 @@ mod yaml {
     struct Parser<'a> {
         lines: Vec<Line<'a>>,
         idx: usize,
+        depth: usize,
     }
 
     fn is_seq_item(t: &str) -> bool {
@@ -485,6 +490,16 @@ mod yaml {
 
     impl<'a> Parser<'a> {
         fn block(&mut self, indent: usize) -> PResult<Node> {
+            self.depth += 1;
+            if self.depth > MAX_DEPTH {
+                return Err((self.lines[self.idx].no, "nested too deeply".into()));
+            }
+            let r = self.block_inner(indent);
+            self.depth -= 1;
+            r
+        }
+
+        fn block_inner(&mut self, indent: usize) -> PResult<Node> {
             let l = &self.lines[self.idx];
             if is_seq_item(l.text) {
                 self.sequence(indent)
@@ -591,6 +606,7 @@ mod yaml {
                     s: buf.as_bytes(),
                     i: 0,
                     line: no,
+                    depth: 0,
                 };
                 let v = f.value()?;
                 f.ws();
@@ -674,10 +690,15 @@ mod yaml {
         out
     }
 
+    /// Nesting deeper than this is rejected (camera files nest 2 levels; this bounds the
+    /// recursion on hostile input).
+    const MAX_DEPTH: usize = 64;
+
     struct Flow<'b> {
         s: &'b [u8],
         i: usize,
         line: usize,
+        depth: usize,
     }
 
     impl Flow<'_> {
@@ -692,6 +713,16 @@ mod yaml {
         }
 
         fn value(&mut self) -> PResult<Node> {
+            self.depth += 1;
+            if self.depth > MAX_DEPTH {
+                return self.err("nested too deeply");
+            }
+            let v = self.value_inner();
+            self.depth -= 1;
+            v
+        }
+
+        fn value_inner(&mut self) -> PResult<Node> {
             self.ws();
             match self.s.get(self.i) {
                 Some(b'[') => {

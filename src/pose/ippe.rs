@@ -94,7 +94,7 @@ pub fn solve_ippe_square<P: ImagePoint>(
     let (ma, mb) = solve_canonical_form(&object2d, &normalized, &h)?;
     let ma = Pose::from_rotation_tvec(orthonormalize(&ma.0), ma.1);
     let mb = Pose::from_rotation_tvec(orthonormalize(&mb.0), mb.1);
-    Ok(finish(camera, &object3d, &normalized, corners, ma, mb))
+    finish(camera, &object3d, &normalized, corners, ma, mb)
 }
 
 /// `cv::solvePnPGeneric(object_points, image_points, K, dist, ..., SOLVEPNP_IPPE)`: both IPPE
@@ -136,14 +136,7 @@ pub fn solve_ippe<P: ImagePoint>(
     };
     let ma = compose(ma);
     let mb = compose(mb);
-    Ok(finish(
-        camera,
-        object_points,
-        &normalized,
-        image_points,
-        ma,
-        mb,
-    ))
+    finish(camera, object_points, &normalized, image_points, ma, mb)
 }
 
 /// One Björck–Bowie step `R ← R (3I − RᵀR)/2` towards the nearest rotation. IPPE's rotations
@@ -184,7 +177,7 @@ fn finish<P: ImagePoint>(
     image_points: &[P],
     ma: Pose,
     mb: Pose,
-) -> IppeSolution {
+) -> Result<IppeSolution, Error> {
     // IPPE::PoseSolver::sortPosesByReprojError puts Mb first unless err(Ma) < err(Mb);
     // solvePnPGeneric then swaps the pair unless err1 < err2: Ma comes first iff erra <= errb.
     let erra = eval_reproj_error_f32(object_points, normalized, &ma);
@@ -206,15 +199,29 @@ fn finish<P: ImagePoint>(
     };
     let s0 = solution(first);
     let s1 = solution(second);
+    let finite = |s: &PoseSolution| {
+        s.pose
+            .rotation
+            .iter()
+            .flatten()
+            .chain(&s.pose.tvec)
+            .chain(&s.pose.rvec)
+            .all(|v| v.is_finite())
+    };
+    if !finite(&s0) || !finite(&s1) {
+        return Err(Error::InvalidArgument(
+            "degenerate points: IPPE produced no finite pose".into(),
+        ));
+    }
     let ambiguity = if s1.reprojection_error > 0.0 {
         s0.reprojection_error / s1.reprojection_error
     } else {
         1.0
     };
-    IppeSolution {
+    Ok(IppeSolution {
         solutions: [s0, s1],
         ambiguity,
-    }
+    })
 }
 
 /// `IPPE::PoseSolver::evalReprojError`: RMS error in normalised coordinates, accumulated in

@@ -89,6 +89,11 @@ fn find_extrinsic<P: ImagePoint>(
         }
     };
     levmarq_refine(camera, object_points, &image, &mut rvec, &mut tvec);
+    if rvec.iter().chain(&tvec).any(|v| !v.is_finite()) {
+        return Err(Error::InvalidArgument(
+            "degenerate points: SOLVEPNP_ITERATIVE produced no finite pose".into(),
+        ));
+    }
     let pose = Pose::from_rvec_tvec(rvec, tvec);
     let reprojection_error =
         camera.rms_reprojection_error(object_points, image_points, &pose.rotation, pose.tvec);
