@@ -272,7 +272,8 @@ fn ippe_generic_on_planar_point_sets_matches_opencv() {
 #[test]
 fn iterative_matches_opencv() {
     let (mut worst, mut failures, mut checked) = (Worst::default(), Vec::new(), 0);
-    let markers: Vec<MarkerCase> = load("markers.json");
+    let mut markers: Vec<MarkerCase> = load("markers.json");
+    markers.extend(load::<Vec<MarkerCase>>("faceon.json"));
     for c in &markers {
         let camera = c.camera.camera();
         let corners = f32_points(&c.corners);
