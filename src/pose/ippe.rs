@@ -353,7 +353,7 @@ fn compute_rotations(
 ) -> Result<(Mat3, Mat3), Error> {
     // Rv takes the z axis to the viewing ray (p, q, 1).
     let rv = super::rotation::transpose(&rotate_vec_to_z_axis([p, q, 1.0]));
-    let [[rv00, rv01, rv02], [rv10, rv11, rv12], [rv20, rv21, rv22]] = rv;
+    let [[rv00, rv01, _], [rv10, rv11, _], [rv20, rv21, _]] = rv;
 
     // B: the 2×2 Jacobian of the projection in the rotated frame; A = B⁻¹ J.
     let b00 = rv00 - p * rv20;
@@ -416,7 +416,6 @@ fn compute_rotations(
         }
         r
     };
-    let _ = (rv02, rv12, rv22);
     Ok((build(1.0), build(-1.0)))
 }
 
