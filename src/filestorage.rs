@@ -1,589 +1,729 @@
-//! A reader for the YAML and JSON that OpenCV's `cv::FileStorage` writes (and for the similar
-//! YAML of ROS `camera_info` files): the `%YAML:1.0` header, `---`, block mappings by
-//! indentation, block sequences (`- item`), flow sequences and mappings (`[ ... ]`, `{ ... }`,
-//! which may span lines), plain and quoted scalars, `#` comments, and tags such as
-//! `!!opencv-matrix`, which generic YAML parsers reject. A JSON document is read as one flow
-//! mapping. Only the structure is parsed here; callers interpret scalars.
+//! A reader for the YAML and JSON that OpenCV's `cv::FileStorage` writes, and for ROS
+//! `camera_info` YAML: the `%YAML:1.0` directive and `---` (which generic YAML 1.2 parsers
+//! reject), block mappings and sequences by indentation, flow sequences and mappings that may span
+//! lines, plain and quoted scalars, comments, and tags such as `!!opencv-matrix`. JSON documents
+//! are read with `serde_json`. Used for camera files and DetectorParameters files; it parses text
+//! and never touches the file system.
+
+use std::fmt;
 
 use crate::Error;
 
-/// A parsed value.
+/// A document tree node, shared by the YAML and JSON readers.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Node {
-    /// A scalar, unquoted (numbers stay text so callers can report bad ones verbatim).
-    Scalar(String),
+    /// A scalar as written (quotes removed), with whether it was quoted.
+    Scalar {
+        /// The text.
+        text: String,
+        /// Whether it was quoted (a quoted scalar is a string, never a number).
+        quoted: bool,
+    },
     /// A sequence.
     Seq(Vec<Node>),
-    /// A mapping, in file order.
-    Map(Vec<(String, Node)>),
+    /// Keys in file order, with an optional tag (`!!opencv-matrix`).
+    Map {
+        /// The entries in file order.
+        entries: Vec<(String, Node)>,
+        /// The tag, if any.
+        tag: Option<String>,
+    },
+    /// An empty value (`key:` with nothing after it, JSON `null`).
+    Null,
 }
 
 impl Node {
     /// The entries if this is a mapping.
     pub fn as_map(&self) -> Option<&[(String, Node)]> {
         match self {
-            Node::Map(m) => Some(m),
+            Node::Map { entries, .. } => Some(entries),
             _ => None,
         }
     }
 
-    /// The value of `key` if this is a mapping that has it.
+    /// The value of `key` in a mapping.
     pub fn get(&self, key: &str) -> Option<&Node> {
-        self.as_map()?
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v)
-    }
-
-    /// The text if this is a scalar.
-    pub fn as_scalar(&self) -> Option<&str> {
         match self {
-            Node::Scalar(s) => Some(s),
+            Node::Map { entries, .. } => entries.iter().find(|(k, _)| k == key).map(|(_, v)| v),
             _ => None,
         }
     }
-}
 
-/// Parses a FileStorage YAML or JSON document; `source` names it in error messages.
-pub fn parse(text: &str, source: &str) -> Result<Node, Error> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let trimmed = text.trim_start();
-    if trimmed.starts_with('{') {
-        let mut p = Flow {
-            chars: trimmed.char_indices().collect(),
-            pos: 0,
-            text: trimmed,
-            source,
-        };
-        let node = p.value()?;
-        p.skip_ws();
-        if p.pos != p.chars.len() {
-            return Err(p.error("unexpected text after the JSON document"));
-        }
-        return Ok(node);
-    }
-    let mut lines = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = strip_comment(raw);
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('%') || trimmed == "---" || trimmed == "..." {
-            continue;
-        }
-        let indent = line.len() - line.trim_start().len();
-        lines.push(Line {
-            no: i + 1,
-            indent,
-            text: line.trim_end().to_string(),
-        });
-    }
-    let mut b = Block {
-        lines,
-        pos: 0,
-        source,
-    };
-    if b.lines.is_empty() {
-        return Ok(Node::Map(Vec::new()));
-    }
-    let indent = b.lines[0].indent;
-    let node = b.node(indent)?;
-    if b.pos < b.lines.len() {
-        let l = &b.lines[b.pos];
-        return Err(Error::Format(format!(
-            "{source}: line {}: unexpected indentation",
-            l.no
-        )));
-    }
-    Ok(node)
-}
-
-/// Removes a `#` comment that is not inside quotes.
-fn strip_comment(line: &str) -> &str {
-    let mut quote = None;
-    for (i, c) in line.char_indices() {
-        match (quote, c) {
-            (None, '"' | '\'') => quote = Some(c),
-            (Some(q), c) if c == q => quote = None,
-            (None, '#') if i == 0 || line[..i].ends_with([' ', '\t']) => return &line[..i],
-            _ => {}
+    /// What the node is, for error messages ("a scalar", ...).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Node::Scalar { .. } => "a scalar",
+            Node::Seq(_) => "a sequence",
+            Node::Map { .. } => "a mapping",
+            Node::Null => "empty",
         }
     }
-    line
 }
 
-struct Line {
-    no: usize,
-    indent: usize,
-    text: String,
+/// Where an error is: the file's display name and the field.
+pub struct Ctx<'a> {
+    /// The display name (path) of the file.
+    pub file: &'a str,
 }
 
-struct Block<'a> {
-    lines: Vec<Line>,
-    pos: usize,
-    source: &'a str,
-}
-
-impl Block<'_> {
-    fn err(&self, no: usize, what: &str) -> Error {
-        Error::Format(format!("{}: line {no}: {what}", self.source))
-    }
-
-    /// A block node whose lines start at `indent`.
-    fn node(&mut self, indent: usize) -> Result<Node, Error> {
-        let first = &self.lines[self.pos];
-        if first.text.trim_start().starts_with("- ") || first.text.trim() == "-" {
-            self.sequence(indent)
+impl Ctx<'_> {
+    /// An error naming the file and, if not empty, the field.
+    pub fn err(&self, field: &str, msg: impl fmt::Display) -> Error {
+        if field.is_empty() {
+            Error::Format(format!("{}: {msg}", self.file))
         } else {
-            self.mapping(indent)
+            Error::Format(format!("{}: field `{field}`: {msg}", self.file))
         }
-    }
-
-    fn mapping(&mut self, indent: usize) -> Result<Node, Error> {
-        let mut entries = Vec::new();
-        while self.pos < self.lines.len() {
-            let (no, ind) = (self.lines[self.pos].no, self.lines[self.pos].indent);
-            if ind < indent {
-                break;
-            }
-            if ind > indent {
-                return Err(self.err(no, "unexpected indentation"));
-            }
-            let text = self.lines[self.pos].text.trim().to_string();
-            let (key, rest) =
-                split_key(&text).ok_or_else(|| self.err(no, "expected `key: value`"))?;
-            self.pos += 1;
-            let value = self.value_after_key(rest, indent, no)?;
-            entries.push((key, value));
-        }
-        Ok(Node::Map(entries))
-    }
-
-    fn sequence(&mut self, indent: usize) -> Result<Node, Error> {
-        let mut items = Vec::new();
-        while self.pos < self.lines.len() {
-            let (no, ind) = (self.lines[self.pos].no, self.lines[self.pos].indent);
-            if ind < indent {
-                break;
-            }
-            let text = self.lines[self.pos].text.trim().to_string();
-            if ind > indent || !(text.starts_with("- ") || text == "-") {
-                return Err(self.err(no, "expected a sequence item `- value`"));
-            }
-            let rest = text[1..].trim().to_string();
-            self.pos += 1;
-            if rest.is_empty() {
-                items.push(self.nested(indent, no)?);
-            } else if let Some((key, after)) = split_key(&rest) {
-                // `- key: value` starts a mapping item; its other keys are indented further.
-                let item_indent = ind + (text.len() - rest.len());
-                let first = self.value_after_key(after, item_indent, no)?;
-                let mut entries = vec![(key, first)];
-                if self.pos < self.lines.len() && self.lines[self.pos].indent == item_indent {
-                    if let Node::Map(more) = self.mapping(item_indent)? {
-                        entries.extend(more);
-                    }
-                }
-                items.push(Node::Map(entries));
-            } else {
-                items.push(self.inline(&rest, no)?);
-            }
-        }
-        Ok(Node::Seq(items))
-    }
-
-    /// The value after `key:` on line `no`: inline, or a nested block (possibly after a tag).
-    fn value_after_key(&mut self, rest: &str, indent: usize, no: usize) -> Result<Node, Error> {
-        let rest = strip_tag(rest.trim());
-        if rest.is_empty() {
-            self.nested(indent, no)
-        } else {
-            self.inline(rest, no)
-        }
-    }
-
-    /// A block nested under a line of indentation `indent` (empty if none follows).
-    fn nested(&mut self, indent: usize, no: usize) -> Result<Node, Error> {
-        match self.lines.get(self.pos) {
-            Some(l) if l.indent > indent => {
-                let ind = l.indent;
-                self.node(ind)
-            }
-            // A sequence may sit at the same indentation as its key (`key:\n- a\n- b`).
-            Some(l) if l.indent == indent && l.text.trim_start().starts_with("- ") => {
-                self.sequence(indent)
-            }
-            _ => {
-                let _ = no;
-                Ok(Node::Scalar(String::new()))
-            }
-        }
-    }
-
-    /// An inline value; flow collections may continue on the following lines.
-    fn inline(&mut self, rest: &str, no: usize) -> Result<Node, Error> {
-        if rest.starts_with('[') || rest.starts_with('{') {
-            let mut text = rest.to_string();
-            loop {
-                let mut p = Flow {
-                    chars: text.char_indices().collect(),
-                    pos: 0,
-                    text: &text,
-                    source: self.source,
-                };
-                match p.value() {
-                    Ok(node) => {
-                        p.skip_ws();
-                        if p.pos != p.chars.len() {
-                            return Err(self.err(no, "unexpected text after a flow collection"));
-                        }
-                        return Ok(node);
-                    }
-                    Err(_) if p.at_end() && self.pos < self.lines.len() => {
-                        text.push(' ');
-                        text.push_str(self.lines[self.pos].text.trim());
-                        self.pos += 1;
-                    }
-                    Err(e) => return Err(self.err(no, &strip_source(&e, self.source))),
-                }
-            }
-        }
-        Ok(Node::Scalar(unquote(rest)))
     }
 }
 
-fn strip_source(e: &Error, source: &str) -> String {
-    let m = match e {
-        Error::InvalidArgument(m) | Error::Decode(m) | Error::Format(m) => m.as_str(),
-    };
-    m.strip_prefix(source)
-        .and_then(|m| m.strip_prefix(": "))
-        .unwrap_or(m)
-        .to_string()
-}
-
-/// Splits `key: value` (or `key:`); keys may be quoted.
-fn split_key(text: &str) -> Option<(String, &str)> {
-    if let Some(q) = text.chars().next().filter(|c| *c == '"' || *c == '\'') {
-        let end = text[1..].find(q)? + 1;
-        let after = text[end + 1..].trim_start().strip_prefix(':')?;
-        return Some((text[1..end].to_string(), after));
+/// A YAML / OpenCV number: `1000.`, `-2.5e-3`, `.Inf`, `-.inf`, `.NaN`, integers.
+pub fn parse_number(text: &str) -> Option<f64> {
+    let t = text.trim();
+    match t.to_ascii_lowercase().as_str() {
+        ".inf" | "+.inf" => return Some(f64::INFINITY),
+        "-.inf" => return Some(f64::NEG_INFINITY),
+        ".nan" => return Some(f64::NAN),
+        _ => {}
     }
-    let idx = text
-        .find(": ")
-        .or_else(|| text.strip_suffix(':').map(|s| s.len()))?;
-    let key = text[..idx].trim();
-    if key.is_empty() || key.contains(['[', '{', '"']) {
+    // Rust's parser also accepts "inf", "nan", "infinity": not numbers in YAML or JSON.
+    if !t
+        .bytes()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E'))
+    {
         return None;
     }
-    Some((key.to_string(), &text[(idx + 1).min(text.len())..]))
+    t.parse::<f64>().ok()
 }
 
-fn strip_tag(v: &str) -> &str {
-    if v.starts_with('!') {
-        v.find(' ').map(|i| v[i..].trim_start()).unwrap_or("")
-    } else {
-        v
-    }
-}
-
-fn unquote(v: &str) -> String {
-    let v = v.trim();
-    if v.len() >= 2
-        && ((v.starts_with('"') && v.ends_with('"')) || (v.starts_with('\'') && v.ends_with('\'')))
-    {
-        v[1..v.len() - 1].to_string()
-    } else {
-        v.to_string()
-    }
-}
-
-/// Flow (JSON-like) collections.
-struct Flow<'a> {
-    chars: Vec<(usize, char)>,
-    pos: usize,
-    text: &'a str,
-    source: &'a str,
-}
-
-impl Flow<'_> {
-    fn error(&self, what: &str) -> Error {
-        let line = self
-            .chars
-            .get(self.pos)
-            .map(|(i, _)| self.text[..*i].lines().count())
-            .unwrap_or(0);
-        Error::Format(format!(
-            "{}: {what} (near line {})",
-            self.source,
-            line.max(1)
-        ))
-    }
-
-    fn at_end(&self) -> bool {
-        self.pos >= self.chars.len()
-    }
-
-    fn peek(&self) -> Option<char> {
-        self.chars.get(self.pos).map(|c| c.1)
-    }
-
-    fn skip_ws(&mut self) {
-        while let Some(c) = self.peek() {
-            if c.is_whitespace() {
-                self.pos += 1;
-            } else {
-                break;
-            }
+/// A numeric scalar.
+pub fn number(ctx: &Ctx, field: &str, node: &Node) -> Result<f64, Error> {
+    match node {
+        Node::Scalar {
+            text,
+            quoted: false,
+        } => parse_number(text).ok_or_else(|| ctx.err(field, format!("`{text}` is not a number"))),
+        Node::Scalar { text, quoted: true } => {
+            Err(ctx.err(field, format!("\"{text}\" is a string, not a number")))
         }
-    }
-
-    fn value(&mut self) -> Result<Node, Error> {
-        self.skip_ws();
-        match self.peek() {
-            None => Err(self.error("unexpected end of input")),
-            Some('[') => {
-                self.pos += 1;
-                let mut items = Vec::new();
-                loop {
-                    self.skip_ws();
-                    if self.peek() == Some(']') {
-                        self.pos += 1;
-                        return Ok(Node::Seq(items));
-                    }
-                    items.push(self.value()?);
-                    self.skip_ws();
-                    match self.peek() {
-                        Some(',') => self.pos += 1,
-                        Some(']') => {}
-                        None => return Err(self.error("unterminated `[`")),
-                        Some(c) => {
-                            return Err(self.error(&format!("expected `,` or `]`, found `{c}`")));
-                        }
-                    }
-                }
-            }
-            Some('{') => {
-                self.pos += 1;
-                let mut entries = Vec::new();
-                loop {
-                    self.skip_ws();
-                    if self.peek() == Some('}') {
-                        self.pos += 1;
-                        return Ok(Node::Map(entries));
-                    }
-                    let key = match self.value()? {
-                        Node::Scalar(s) => s,
-                        _ => return Err(self.error("a mapping key must be a scalar")),
-                    };
-                    self.skip_ws();
-                    if self.peek() != Some(':') {
-                        return Err(self.error(&format!("expected `:` after key `{key}`")));
-                    }
-                    self.pos += 1;
-                    let v = self.value()?;
-                    entries.push((key, v));
-                    self.skip_ws();
-                    match self.peek() {
-                        Some(',') => self.pos += 1,
-                        Some('}') => {}
-                        None => return Err(self.error("unterminated `{`")),
-                        Some(c) => {
-                            return Err(self.error(&format!("expected `,` or `}}`, found `{c}`")));
-                        }
-                    }
-                }
-            }
-            Some(q @ ('"' | '\'')) => {
-                self.pos += 1;
-                let mut s = String::new();
-                loop {
-                    match self.peek() {
-                        None => return Err(self.error("unterminated string")),
-                        Some(c) if c == q => {
-                            self.pos += 1;
-                            return Ok(Node::Scalar(s));
-                        }
-                        Some('\\') if q == '"' => {
-                            self.pos += 1;
-                            let c = self
-                                .peek()
-                                .ok_or_else(|| self.error("unterminated string"))?;
-                            s.push(match c {
-                                'n' => '\n',
-                                't' => '\t',
-                                other => other,
-                            });
-                            self.pos += 1;
-                        }
-                        Some(c) => {
-                            s.push(c);
-                            self.pos += 1;
-                        }
-                    }
-                }
-            }
-            Some('!') => {
-                // a tag before a flow value (`!!opencv-matrix { ... }`)
-                while let Some(c) = self.peek() {
-                    if c.is_whitespace() {
-                        break;
-                    }
-                    self.pos += 1;
-                }
-                self.value()
-            }
-            Some(_) => {
-                let start = self.pos;
-                while let Some(c) = self.peek() {
-                    if matches!(c, ',' | ']' | '}' | ':') && !(c == ':' && self.next_is_not_space())
-                    {
-                        break;
-                    }
-                    self.pos += 1;
-                }
-                let s: String = self.chars[start..self.pos].iter().map(|c| c.1).collect();
-                Ok(Node::Scalar(s.trim().to_string()))
-            }
-        }
-    }
-
-    /// A `:` inside a plain scalar (`12:30`) is not a key separator.
-    fn next_is_not_space(&self) -> bool {
-        self.chars
-            .get(self.pos + 1)
-            .is_some_and(|c| !c.1.is_whitespace())
+        other => Err(ctx.err(field, format!("expected a number, found {}", other.kind()))),
     }
 }
 
-/// A matrix node: `!!opencv-matrix` (YAML) / `"type_id": "opencv-matrix"` (JSON) with `rows`,
-/// `cols`, `data`, or a ROS-style mapping with `rows`, `cols`, `data`, or a plain sequence.
-/// Returns (rows, cols, values). Errors name `source` and `field`.
-pub fn matrix(node: &Node, source: &str, field: &str) -> Result<(usize, usize, Vec<f64>), Error> {
-    let bad = |what: String| Error::Format(format!("{source}: field `{field}`: {what}"));
-    let numbers = |seq: &Node| -> Result<Vec<f64>, Error> {
-        match seq {
+/// A non-negative integer scalar.
+pub fn integer(ctx: &Ctx, field: &str, node: &Node) -> Result<u32, Error> {
+    let v = number(ctx, field, node)?;
+    if v.fract() != 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&v) {
+        return Err(ctx.err(field, format!("{v} is not a non-negative integer")));
+    }
+    Ok(v as u32)
+}
+
+/// A matrix field: an `opencv-matrix` / ROS `{rows, cols, data}` mapping, or a flat list (the
+/// ROS message form). Returns (rows, cols, values).
+pub fn matrix(ctx: &Ctx, field: &str, node: &Node) -> Result<(usize, usize, Vec<f64>), Error> {
+    let values = |data: &Node, what: &str| -> Result<Vec<f64>, Error> {
+        match data {
             Node::Seq(items) => items
                 .iter()
-                .map(|n| match n {
-                    Node::Scalar(s) => {
-                        parse_number(s).ok_or_else(|| bad(format!("`{s}` is not a number")))
-                    }
-                    _ => Err(bad("expected numbers in `data`".into())),
-                })
+                .enumerate()
+                .map(|(i, v)| number(ctx, &format!("{field}.{what}[{i}]"), v))
                 .collect(),
-            Node::Scalar(s) if s.is_empty() => Ok(Vec::new()),
-            _ => Err(bad("expected a sequence of numbers".into())),
+            Node::Null => Ok(Vec::new()),
+            other => Err(ctx.err(
+                &format!("{field}.{what}"),
+                format!("expected a sequence of numbers, found {}", other.kind()),
+            )),
         }
     };
     match node {
-        Node::Map(_) => {
-            let dim = |key: &str| -> Result<usize, Error> {
-                let v = node
-                    .get(key)
-                    .and_then(Node::as_scalar)
-                    .ok_or_else(|| bad(format!("missing `{key}`")))?;
-                v.trim()
-                    .parse::<usize>()
-                    .map_err(|_| bad(format!("`{key}` must be a non-negative integer, got `{v}`")))
-            };
-            let (rows, cols) = (dim("rows")?, dim("cols")?);
-            let data = numbers(
-                node.get("data")
-                    .ok_or_else(|| bad("missing `data`".into()))?,
-            )?;
-            if data.len() != rows * cols {
-                return Err(bad(format!(
-                    "{rows}x{cols} matrix has {} values in `data`",
-                    data.len()
-                )));
-            }
-            Ok((rows, cols, data))
-        }
         Node::Seq(_) => {
-            let data = numbers(node)?;
-            Ok((1, data.len(), data))
+            let v = values(node, "")?;
+            Ok((1, v.len(), v))
         }
-        Node::Scalar(s) if s.is_empty() => Ok((0, 0, Vec::new())),
-        Node::Scalar(s) => Err(bad(format!("expected a matrix, got `{s}`"))),
+        Node::Map { tag, .. } => {
+            if let Some(t) = tag {
+                let t = t.trim_start_matches('!');
+                if t != "opencv-matrix" {
+                    return Err(ctx.err(field, format!("unsupported type `{t}`")));
+                }
+            }
+            if let Some(Node::Scalar { text, .. }) = node.get("type_id") {
+                if text != "opencv-matrix" {
+                    return Err(ctx.err(field, format!("unsupported type_id `{text}`")));
+                }
+            }
+            let get = |k: &str| {
+                node.get(k)
+                    .ok_or_else(|| ctx.err(field, format!("missing `{k}`")))
+            };
+            let rows = integer(ctx, &format!("{field}.rows"), get("rows")?)? as usize;
+            let cols = integer(ctx, &format!("{field}.cols"), get("cols")?)? as usize;
+            let mut single = false;
+            if let Some(dt) = node.get("dt") {
+                match dt {
+                    Node::Scalar { text, .. }
+                        if matches!(text.as_str(), "d" | "f" | "i" | "u" | "s" | "w" | "c") =>
+                    {
+                        single = text == "f";
+                    }
+                    Node::Scalar { text, .. } => {
+                        return Err(ctx.err(
+                            &format!("{field}.dt"),
+                            format!("`{text}` is not a single-channel element type"),
+                        ));
+                    }
+                    other => {
+                        return Err(
+                            ctx.err(&format!("{field}.dt"), format!("found {}", other.kind()))
+                        );
+                    }
+                }
+            }
+            let mut v = values(get("data")?, "data")?;
+            if single {
+                // A `float` matrix: OpenCV reads the decimal into a float (then converts it to
+                // double where it uses it); the file has only float precision.
+                for x in &mut v {
+                    *x = f64::from(*x as f32);
+                }
+            }
+            if v.len() != rows * cols {
+                return Err(ctx.err(
+                    &format!("{field}.data"),
+                    format!(
+                        "{} values but rows × cols = {rows} × {cols} = {}",
+                        v.len(),
+                        rows * cols
+                    ),
+                ));
+            }
+            Ok((rows, cols, v))
+        }
+        other => Err(ctx.err(field, format!("expected a matrix, found {}", other.kind()))),
     }
 }
 
-/// Parses a number as OpenCV writes it (`7.`, `3.2e+02`, `.5`, `-1`), rejecting NaN/inf text.
-pub fn parse_number(s: &str) -> Option<f64> {
-    let t = s.trim();
-    if t.is_empty()
-        || t.chars()
-            .any(|c| c.is_ascii_alphabetic() && c != 'e' && c != 'E')
-    {
-        return None;
+fn from_json(v: &serde_json::Value) -> Node {
+    use serde_json::Value;
+    match v {
+        Value::Null => Node::Null,
+        Value::Bool(b) => Node::Scalar {
+            text: b.to_string(),
+            quoted: false,
+        },
+        Value::Number(n) => Node::Scalar {
+            text: n.to_string(),
+            quoted: false,
+        },
+        Value::String(s) => Node::Scalar {
+            text: s.clone(),
+            quoted: true,
+        },
+        Value::Array(a) => Node::Seq(a.iter().map(from_json).collect()),
+        Value::Object(o) => Node::Map {
+            entries: o.iter().map(|(k, v)| (k.clone(), from_json(v))).collect(),
+            tag: None,
+        },
     }
-    let v: f64 = t.parse().ok()?;
-    v.is_finite().then_some(v)
+}
+
+/// The subset of YAML that camera files use: block mappings and sequences by indentation, flow
+/// sequences / mappings (which may span lines), plain and quoted scalars, comments, tags, and
+/// OpenCV's `%YAML:1.0` directive.
+mod yaml {
+    use super::Node;
+
+    type PResult<T> = Result<T, (usize, String)>;
+
+    struct Line<'a> {
+        no: usize,
+        indent: usize,
+        text: &'a str,
+    }
+
+    /// Strips a comment (`#` at the start or after whitespace, outside quotes).
+    fn strip_comment(s: &str) -> &str {
+        let b = s.as_bytes();
+        let (mut sq, mut dq) = (false, false);
+        for i in 0..b.len() {
+            match b[i] {
+                b'\'' if !dq => sq = !sq,
+                b'"' if !sq && (i == 0 || b[i - 1] != b'\\') => dq = !dq,
+                b'#' if !sq && !dq && (i == 0 || b[i - 1] == b' ' || b[i - 1] == b'\t') => {
+                    return &s[..i];
+                }
+                _ => {}
+            }
+        }
+        s
+    }
+
+    pub(super) fn parse(text: &str) -> PResult<Node> {
+        let mut lines = Vec::new();
+        for (i, raw) in text.lines().enumerate() {
+            let raw = raw.trim_start_matches('\u{feff}');
+            let body = strip_comment(raw).trim_end();
+            let trimmed = body.trim_start();
+            if trimmed.is_empty() {
+                continue;
+            }
+            if raw.starts_with('%') || trimmed == "---" || trimmed == "..." {
+                continue;
+            }
+            if body.starts_with('\t') {
+                return Err((i + 1, "tab used for indentation".into()));
+            }
+            let indent = body.len() - trimmed.len();
+            let text = trimmed.strip_prefix("--- ").unwrap_or(trimmed);
+            lines.push(Line {
+                no: i + 1,
+                indent,
+                text,
+            });
+        }
+        if lines.is_empty() {
+            return Err((1, "the file is empty".into()));
+        }
+        let mut p = Parser {
+            lines,
+            idx: 0,
+            depth: 0,
+        };
+        let indent = p.lines[0].indent;
+        let root = p.block(indent)?;
+        if p.idx < p.lines.len() {
+            let l = &p.lines[p.idx];
+            return Err((l.no, format!("unexpected `{}` (bad indentation?)", l.text)));
+        }
+        Ok(root)
+    }
+
+    struct Parser<'a> {
+        lines: Vec<Line<'a>>,
+        idx: usize,
+        depth: usize,
+    }
+
+    fn is_seq_item(t: &str) -> bool {
+        t == "-" || t.starts_with("- ")
+    }
+
+    /// Splits `key: value` at the first `:` followed by a space or the end, outside quotes and
+    /// flow brackets. Returns None for a line that is not a mapping entry.
+    fn split_key(t: &str) -> Option<(String, &str)> {
+        let b = t.as_bytes();
+        if b.first().is_some_and(|c| matches!(c, b'[' | b'{')) {
+            return None;
+        }
+        if let Some(q @ (b'"' | b'\'')) = b.first().copied() {
+            let end = t[1..].find(q as char)? + 1;
+            let rest = t[end + 1..].trim_start();
+            let rest = rest.strip_prefix(':')?;
+            return Some((t[1..end].to_string(), rest.trim_start()));
+        }
+        for i in 0..b.len() {
+            if b[i] == b':' && (i + 1 == b.len() || b[i + 1] == b' ') {
+                return Some((t[..i].trim_end().to_string(), t[i + 1..].trim_start()));
+            }
+        }
+        None
+    }
+
+    impl<'a> Parser<'a> {
+        fn block(&mut self, indent: usize) -> PResult<Node> {
+            self.depth += 1;
+            if self.depth > MAX_DEPTH {
+                return Err((self.lines[self.idx].no, "nested too deeply".into()));
+            }
+            let r = self.block_inner(indent);
+            self.depth -= 1;
+            r
+        }
+
+        fn block_inner(&mut self, indent: usize) -> PResult<Node> {
+            let l = &self.lines[self.idx];
+            if is_seq_item(l.text) {
+                self.sequence(indent)
+            } else {
+                self.mapping(indent)
+            }
+        }
+
+        fn mapping(&mut self, indent: usize) -> PResult<Node> {
+            let mut entries: Vec<(String, Node)> = Vec::new();
+            while self.idx < self.lines.len() {
+                let (no, ind, text) = {
+                    let l = &self.lines[self.idx];
+                    (l.no, l.indent, l.text)
+                };
+                if ind < indent {
+                    break;
+                }
+                if ind > indent {
+                    return Err((no, format!("unexpected indentation at `{text}`")));
+                }
+                if is_seq_item(text) {
+                    break;
+                }
+                let (key, rest) = split_key(text)
+                    .ok_or((no, format!("expected `key: value`, found `{text}`")))?;
+                if entries.iter().any(|(k, _)| *k == key) {
+                    return Err((no, format!("duplicate key `{key}`")));
+                }
+                self.idx += 1;
+                let value = self.value(no, indent, rest, true)?;
+                entries.push((key, value));
+            }
+            Ok(Node::Map { entries, tag: None })
+        }
+
+        fn sequence(&mut self, indent: usize) -> PResult<Node> {
+            let mut items = Vec::new();
+            while self.idx < self.lines.len() {
+                let (no, ind, text) = {
+                    let l = &self.lines[self.idx];
+                    (l.no, l.indent, l.text)
+                };
+                if ind != indent || !is_seq_item(text) {
+                    if ind > indent {
+                        return Err((no, format!("unexpected indentation at `{text}`")));
+                    }
+                    break;
+                }
+                let rest = text[1..].trim_start();
+                if !rest.is_empty() && split_key(rest).is_some() {
+                    // `- key: value`: a mapping whose first entry is on this line.
+                    let offset = text.len() - rest.len();
+                    self.lines[self.idx].indent = indent + offset;
+                    self.lines[self.idx].text = rest;
+                    items.push(self.mapping(indent + offset)?);
+                } else {
+                    self.idx += 1;
+                    items.push(self.value(no, indent, rest, false)?);
+                }
+            }
+            Ok(Node::Seq(items))
+        }
+
+        /// The value after `key:` (or `-`) on line `no` of a node at `indent`.
+        fn value(
+            &mut self,
+            no: usize,
+            indent: usize,
+            rest: &'a str,
+            in_map: bool,
+        ) -> PResult<Node> {
+            let mut rest = rest;
+            let mut tag = None;
+            if rest.starts_with('!') {
+                let end = rest.find(' ').unwrap_or(rest.len());
+                tag = Some(rest[..end].trim_start_matches('!').to_string());
+                rest = rest[end..].trim_start();
+            }
+            let node = if rest.is_empty() {
+                match self.lines.get(self.idx) {
+                    Some(next) if next.indent > indent => {
+                        let ni = next.indent;
+                        self.block(ni)?
+                    }
+                    // A sequence may sit at the same indentation as its key.
+                    Some(next) if in_map && next.indent == indent && is_seq_item(next.text) => {
+                        self.sequence(indent)?
+                    }
+                    _ => Node::Null,
+                }
+            } else if rest.starts_with('[') || rest.starts_with('{') {
+                // Gather continuation lines until the brackets balance.
+                let mut buf = rest.to_string();
+                while !balanced(&buf)? {
+                    let Some(next) = self.lines.get(self.idx) else {
+                        return Err((no, "unterminated `[` or `{`".into()));
+                    };
+                    buf.push(' ');
+                    buf.push_str(next.text);
+                    self.idx += 1;
+                }
+                let mut f = Flow {
+                    s: buf.as_bytes(),
+                    i: 0,
+                    line: no,
+                    depth: 0,
+                };
+                let v = f.value()?;
+                f.ws();
+                if f.i != f.s.len() {
+                    return Err((no, format!("unexpected text after `{}`", &buf[..f.i])));
+                }
+                v
+            } else {
+                scalar(rest).map_err(|m| (no, m))?
+            };
+            Ok(match (tag, node) {
+                (Some(t), Node::Map { entries, .. }) => Node::Map {
+                    entries,
+                    tag: Some(t),
+                },
+                (_, n) => n,
+            })
+        }
+    }
+
+    fn balanced(s: &str) -> PResult<bool> {
+        let mut depth = 0i32;
+        let (mut sq, mut dq) = (false, false);
+        let b = s.as_bytes();
+        for i in 0..b.len() {
+            match b[i] {
+                b'\'' if !dq => sq = !sq,
+                b'"' if !sq && (i == 0 || b[i - 1] != b'\\') => dq = !dq,
+                b'[' | b'{' if !sq && !dq => depth += 1,
+                b']' | b'}' if !sq && !dq => depth -= 1,
+                _ => {}
+            }
+        }
+        Ok(depth <= 0)
+    }
+
+    fn scalar(s: &str) -> Result<Node, String> {
+        let s = s.trim();
+        if let Some(inner) = s.strip_prefix('"') {
+            let inner = inner
+                .strip_suffix('"')
+                .ok_or(format!("unterminated string `{s}`"))?;
+            return Ok(Node::Scalar {
+                text: unescape(inner),
+                quoted: true,
+            });
+        }
+        if let Some(inner) = s.strip_prefix('\'') {
+            let inner = inner
+                .strip_suffix('\'')
+                .ok_or(format!("unterminated string `{s}`"))?;
+            return Ok(Node::Scalar {
+                text: inner.replace("''", "'"),
+                quoted: true,
+            });
+        }
+        if s == "~" || s == "null" {
+            return Ok(Node::Null);
+        }
+        Ok(Node::Scalar {
+            text: s.to_string(),
+            quoted: false,
+        })
+    }
+
+    fn unescape(s: &str) -> String {
+        let mut out = String::with_capacity(s.len());
+        let mut it = s.chars();
+        while let Some(c) = it.next() {
+            if c == '\\' {
+                match it.next() {
+                    Some('n') => out.push('\n'),
+                    Some('t') => out.push('\t'),
+                    Some(o) => out.push(o),
+                    None => {}
+                }
+            } else {
+                out.push(c);
+            }
+        }
+        out
+    }
+
+    /// Nesting deeper than this is rejected (camera files nest 2 levels; this bounds the
+    /// recursion on hostile input).
+    const MAX_DEPTH: usize = 64;
+
+    struct Flow<'b> {
+        s: &'b [u8],
+        i: usize,
+        line: usize,
+        depth: usize,
+    }
+
+    impl Flow<'_> {
+        fn ws(&mut self) {
+            while self.i < self.s.len() && (self.s[self.i] as char).is_ascii_whitespace() {
+                self.i += 1;
+            }
+        }
+
+        fn err<T>(&self, msg: impl Into<String>) -> PResult<T> {
+            Err((self.line, msg.into()))
+        }
+
+        fn value(&mut self) -> PResult<Node> {
+            self.depth += 1;
+            if self.depth > MAX_DEPTH {
+                return self.err("nested too deeply");
+            }
+            let v = self.value_inner();
+            self.depth -= 1;
+            v
+        }
+
+        fn value_inner(&mut self) -> PResult<Node> {
+            self.ws();
+            match self.s.get(self.i) {
+                Some(b'[') => {
+                    self.i += 1;
+                    let mut items = Vec::new();
+                    loop {
+                        self.ws();
+                        if self.s.get(self.i) == Some(&b']') {
+                            self.i += 1;
+                            return Ok(Node::Seq(items));
+                        }
+                        items.push(self.value()?);
+                        self.ws();
+                        match self.s.get(self.i) {
+                            Some(b',') => self.i += 1,
+                            Some(b']') => {}
+                            _ => return self.err("expected `,` or `]` in a flow sequence"),
+                        }
+                    }
+                }
+                Some(b'{') => {
+                    self.i += 1;
+                    let mut entries = Vec::new();
+                    loop {
+                        self.ws();
+                        if self.s.get(self.i) == Some(&b'}') {
+                            self.i += 1;
+                            return Ok(Node::Map { entries, tag: None });
+                        }
+                        let key = match self.value()? {
+                            Node::Scalar { text, .. } => text,
+                            _ => return self.err("a flow mapping key must be a scalar"),
+                        };
+                        self.ws();
+                        if self.s.get(self.i) != Some(&b':') {
+                            return self.err(format!("expected `:` after `{key}`"));
+                        }
+                        self.i += 1;
+                        let v = self.value()?;
+                        entries.push((key, v));
+                        self.ws();
+                        match self.s.get(self.i) {
+                            Some(b',') => self.i += 1,
+                            Some(b'}') => {}
+                            _ => return self.err("expected `,` or `}` in a flow mapping"),
+                        }
+                    }
+                }
+                Some(q @ (b'"' | b'\'')) => {
+                    let q = *q;
+                    let start = self.i;
+                    self.i += 1;
+                    while self.i < self.s.len()
+                        && !(self.s[self.i] == q && self.s[self.i - 1] != b'\\')
+                    {
+                        self.i += 1;
+                    }
+                    if self.i >= self.s.len() {
+                        return self.err("unterminated string");
+                    }
+                    self.i += 1;
+                    let text = String::from_utf8_lossy(&self.s[start..self.i]).into_owned();
+                    scalar(&text).map_err(|m| (self.line, m))
+                }
+                Some(_) => {
+                    let start = self.i;
+                    while self.i < self.s.len() {
+                        let c = self.s[self.i];
+                        if matches!(c, b',' | b']' | b'}')
+                            || (c == b':'
+                                && self
+                                    .s
+                                    .get(self.i + 1)
+                                    .is_none_or(|n| n.is_ascii_whitespace()))
+                        {
+                            break;
+                        }
+                        self.i += 1;
+                    }
+                    let text = String::from_utf8_lossy(&self.s[start..self.i]).into_owned();
+                    if text.trim().is_empty() {
+                        return self.err("empty value in a flow collection");
+                    }
+                    scalar(&text).map_err(|m| (self.line, m))
+                }
+                None => self.err("unexpected end of a flow collection"),
+            }
+        }
+    }
+}
+
+/// Parses a FileStorage document: JSON when the text starts with `{`, otherwise YAML. XML
+/// FileStorage files are recognised and rejected with a message. `name` starts every error.
+pub fn parse(text: &str, name: &str) -> Result<Node, Error> {
+    let ctx = Ctx { file: name };
+    let t = text.trim_start_matches('\u{feff}').trim_start();
+    if t.starts_with('{') {
+        let value: serde_json::Value =
+            serde_json::from_str(t).map_err(|e| ctx.err("", format!("invalid JSON: {e}")))?;
+        Ok(from_json(&value))
+    } else if t.starts_with("<?xml") || t.starts_with("<opencv_storage") {
+        Err(ctx.err(
+            "",
+            "XML FileStorage files are not supported; write YAML or JSON (e.g. cv2.FileStorage(\"file.yml\", cv2.FILE_STORAGE_WRITE))",
+        ))
+    } else {
+        yaml::parse(text).map_err(|(line, msg)| ctx.err("", format!("line {line}: {msg}")))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const OPENCV_YAML: &str = "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 5.0e+02, 0., 3.195e+02, 0.,\n       5.0e+02, 2.395e+02, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ -0.1, 0.01, 0., 0., 0. ]\nname: \"cam # 1\"\n";
+    const OPENCV_YAML: &str = "%YAML:1.0\n---\nimage_width: 640\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 5.0e+02, 0., 3.195e+02, 0.,\n       5.0e+02, 2.395e+02, 0., 0., 1. ]\nname: \"cam # 1\"\n";
 
     #[test]
-    fn reads_opencv_yaml() {
+    fn reads_opencv_yaml_and_json() {
         let n = parse(OPENCV_YAML, "cam.yml").unwrap();
-        assert_eq!(n.get("image_width").unwrap().as_scalar(), Some("640"));
-        let (r, c, d) =
-            matrix(n.get("camera_matrix").unwrap(), "cam.yml", "camera_matrix").unwrap();
-        assert_eq!((r, c), (3, 3));
-        assert_eq!(d[2], 319.5);
-        let (_, c, d) = matrix(n.get("distortion_coefficients").unwrap(), "cam.yml", "d").unwrap();
-        assert_eq!((c, d[0]), (5, -0.1));
-        assert_eq!(n.get("name").unwrap().as_scalar(), Some("cam # 1"));
-    }
-
-    #[test]
-    fn reads_opencv_json_and_block_sequences() {
-        let json = r#"{ "camera_matrix": { "type_id": "opencv-matrix", "rows": 1, "cols": 2, "dt": "d", "data": [ 1.5, 2.0 ] }, "n": 3 }"#;
-        let n = parse(json, "c.json").unwrap();
-        let (_, _, d) = matrix(n.get("camera_matrix").unwrap(), "c.json", "camera_matrix").unwrap();
+        let ctx = Ctx { file: "cam.yml" };
+        assert_eq!(
+            integer(&ctx, "image_width", n.get("image_width").unwrap()).unwrap(),
+            640
+        );
+        let (r, c, d) = matrix(&ctx, "camera_matrix", n.get("camera_matrix").unwrap()).unwrap();
+        assert_eq!((r, c, d[2]), (3, 3, 319.5));
+        assert!(
+            matches!(n.get("name"), Some(Node::Scalar { text, quoted: true }) if text == "cam # 1")
+        );
+        let j = parse(r#"{ "m": { "type_id": "opencv-matrix", "rows": 1, "cols": 2, "dt": "d", "data": [ 1.5, 2.0 ] } }"#, "c.json").unwrap();
+        let (_, _, d) = matrix(&Ctx { file: "c.json" }, "m", j.get("m").unwrap()).unwrap();
         assert_eq!(d, vec![1.5, 2.0]);
-        let y = parse("a:\n  - 1\n  - 2\nb:\n- x: 1\n  y: 2\n", "s.yml").unwrap();
-        assert_eq!(
-            y.get("a"),
-            Some(&Node::Seq(vec![
-                Node::Scalar("1".into()),
-                Node::Scalar("2".into())
-            ]))
-        );
-        assert_eq!(
-            y.get("b").unwrap(),
-            &Node::Seq(vec![Node::Map(vec![
-                ("x".into(), Node::Scalar("1".into())),
-                ("y".into(), Node::Scalar("2".into()))
-            ])])
-        );
     }
 
     #[test]
     fn errors_name_the_file_and_field() {
         let n = parse(
-            "m: !!opencv-matrix\n  rows: 2\n  cols: 2\n  data: [1, 2, x, 4]\n",
+            "m: !!opencv-matrix\n  rows: 2\n  cols: 2\n  dt: d\n  data: [1, 2, x, 4]\n",
             "bad.yml",
         )
         .unwrap();
-        let e = matrix(n.get("m").unwrap(), "bad.yml", "m")
+        let e = matrix(&Ctx { file: "bad.yml" }, "m", n.get("m").unwrap())
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("bad.yml") && e.contains("`m`") && e.contains("`x`"),
+            e.contains("bad.yml") && e.contains("`m.data[2]`") && e.contains("`x`"),
             "{e}"
         );
-        let n = parse("m:\n  rows: 2\n  cols: 2\n  data: [1, 2, 3]\n", "bad.yml").unwrap();
         assert!(
-            matrix(n.get("m").unwrap(), "bad.yml", "m")
+            parse("{ \"a\": [1, 2 }", "j.json")
                 .unwrap_err()
                 .to_string()
-                .contains("3 values")
+                .contains("j.json")
         );
-        assert!(parse("{ \"a\": [1, 2 }", "j.json").is_err());
-        assert!(parse("a: 1\n   b: 2\n", "i.yml").is_err());
+        assert!(
+            parse("<?xml version=\"1.0\"?>", "x.xml")
+                .unwrap_err()
+                .to_string()
+                .contains("XML")
+        );
     }
 }

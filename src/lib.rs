@@ -16,6 +16,7 @@ mod error;
 pub mod filestorage;
 pub mod method;
 pub mod params;
+pub mod pose;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
