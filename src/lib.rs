@@ -13,6 +13,8 @@
 
 pub mod dictionary;
 mod error;
+pub mod pyramid;
+pub mod refine;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;

@@ -7,12 +7,13 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import corpus, dictionaries, random_images
+from seamark_oracle import corpus, dictionaries, random_images, refine
 
 STAGES = {
     "dictionaries": dictionaries.export,
     "corpus": corpus.export,
     "random_images": random_images.export,
+    "refine": refine.export,
 }
 
 
