@@ -77,8 +77,20 @@ pub fn corner_sub_pix(
     zero_zone: (i32, i32),
     criteria: TermCriteria,
 ) -> Result<(), Error> {
+    corner_sub_pix_counted(image, corners, win, zero_zone, criteria).map(|_| ())
+}
+
+/// [`corner_sub_pix`], also returning how many steps were taken for each corner (at most
+/// `clamp(max_iter, 1, 100)` with `MAX_ITER`, at most 100 without).
+pub fn corner_sub_pix_counted(
+    image: &GrayImage,
+    corners: &mut [[f32; 2]],
+    win: (i32, i32),
+    zero_zone: (i32, i32),
+    criteria: TermCriteria,
+) -> Result<Vec<u32>, Error> {
     if corners.is_empty() {
-        return Ok(());
+        return Ok(Vec::new());
     }
     let (ww, wh) = win;
     if ww <= 0 || wh <= 0 {
@@ -119,6 +131,7 @@ pub fn corner_sub_pix(
     let (pw, ph) = (win_w + 2, win_h + 2);
     let mut patch = vec![0f32; pw * ph];
     let src = image.as_raw();
+    let mut steps = Vec::with_capacity(corners.len());
 
     for corner in corners.iter_mut() {
         let start = *corner;
@@ -172,8 +185,9 @@ pub fn corner_sub_pix(
             ci = start;
         }
         *corner = ci;
+        steps.push(iter as u32);
     }
-    Ok(())
+    Ok(steps)
 }
 
 /// The weight window of `cornerSubPix`: `exp(-y²)·exp(-x²)` in float over `x = (j-w)/w`,
