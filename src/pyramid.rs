@@ -132,24 +132,55 @@ pub fn resize_linear(image: &GrayImage, new_w: u32, new_h: u32) -> Result<GrayIm
         ybeta.push(coefficients(f));
     }
 
-    let hpass = |row: &[u8], buf: &mut [i32]| {
-        let max = xs.max;
-        for (dx, b) in buf[..max].iter_mut().enumerate() {
-            let sx = xs.ofs[dx];
-            let [a0, a1] = xs.w[dx];
-            *b = row[sx] as i32 * a0 + row[sx + 1] as i32 * a1;
+    let max = xs.max;
+    let table: Vec<(u32, i16, i16)> = (0..max)
+        .map(|d| (xs.ofs[d] as u32, xs.w[d][0] as i16, xs.w[d][1] as i16))
+        .collect();
+    let edge: Vec<usize> = xs.ofs[max..].to_vec();
+    // Horizontal pass, stored as `sum >> 4` in i16: the vertical pass only uses that, and
+    // `255·2049 >> 4 = 32655` fits (weights may sum to 2049 after rounding).
+    let hpass = |row: &[u8], buf: &mut [i16]| {
+        let (inner, outer) = buf.split_at_mut(max);
+        for (b, &(sx, a0, a1)) in inner.iter_mut().zip(&table) {
+            let pair = &row[sx as usize..sx as usize + 2];
+            *b = ((pair[0] as i32 * a0 as i32 + pair[1] as i32 * a1 as i32) >> 4) as i16;
         }
-        for (dx, b) in buf[max..].iter_mut().enumerate() {
-            *b = row[xs.ofs[max + dx]] as i32 * (1 << COEF_BITS);
+        for (b, &sx) in outer.iter_mut().zip(&edge) {
+            *b = ((row[sx] as i32 * (1 << COEF_BITS)) >> 4) as i16;
         }
     };
-    let mut buf0 = vec![0i32; dw];
-    let mut buf1 = vec![0i32; dw];
+    // Both rows at once: one pass over the table.
+    let hpass2 = |ra: &[u8], rb: &[u8], ba: &mut [i16], bb: &mut [i16]| {
+        let (ia, oa) = ba.split_at_mut(max);
+        let (ib, ob) = bb.split_at_mut(max);
+        for ((x, y), &(sx, a0, a1)) in ia.iter_mut().zip(ib.iter_mut()).zip(&table) {
+            let (a0, a1) = (a0 as i32, a1 as i32);
+            let p = &ra[sx as usize..sx as usize + 2];
+            let q = &rb[sx as usize..sx as usize + 2];
+            *x = ((p[0] as i32 * a0 + p[1] as i32 * a1) >> 4) as i16;
+            *y = ((q[0] as i32 * a0 + q[1] as i32 * a1) >> 4) as i16;
+        }
+        for ((x, y), &sx) in oa.iter_mut().zip(ob.iter_mut()).zip(&edge) {
+            *x = ((ra[sx] as i32 * (1 << COEF_BITS)) >> 4) as i16;
+            *y = ((rb[sx] as i32 * (1 << COEF_BITS)) >> 4) as i16;
+        }
+    };
+    let mut buf0 = vec![0i16; dw];
+    let mut buf1 = vec![0i16; dw];
     let mut cached: [Option<usize>; 2] = [None, None];
     for (dy, orow) in out.chunks_exact_mut(dw).enumerate() {
         let sy0 = (yofs[dy]).clamp(0, h as i64 - 1) as usize;
         let sy1 = (yofs[dy] + 1).clamp(0, h as i64 - 1) as usize;
         // Reuse horizontally filtered rows (pure caching: results do not depend on it).
+        if cached[0] != Some(sy0) && cached[1] != Some(sy0) && cached[1] != Some(sy1) {
+            hpass2(
+                &src[sy0 * w..(sy0 + 1) * w],
+                &src[sy1 * w..(sy1 + 1) * w],
+                &mut buf0,
+                &mut buf1,
+            );
+            cached = [Some(sy0), Some(sy1)];
+        }
         if cached[0] != Some(sy0) {
             if cached[1] == Some(sy0) {
                 std::mem::swap(&mut buf0, &mut buf1);
@@ -163,10 +194,17 @@ pub fn resize_linear(image: &GrayImage, new_w: u32, new_h: u32) -> Result<GrayIm
             hpass(&src[sy1 * w..(sy1 + 1) * w], &mut buf1);
             cached[1] = Some(sy1);
         }
-        let [b0, b1] = ybeta[dy];
-        for ((o, &r0), &r1) in orow.iter_mut().zip(&buf0).zip(&buf1) {
-            let v = ((b0 * (r0 >> 4)) >> 16) + ((b1 * (r1 >> 4)) >> 16) + 2;
-            *o = (v >> 2).clamp(0, 255) as u8;
+        let (b0, b1) = (ybeta[dy][0] as i16, ybeta[dy][1] as i16);
+        // ((β₀·r₀) >> 16) is the high half of a 16×16-bit product (OpenCV's v_mul_hi).
+        // All values are non-negative (weights and pixels are), so the signed high half equals
+        // the unsigned one. Both terms are at most 1020, the result at most 255.
+        let (b0, b1) = (b0 as u16 as u32, b1 as u16 as u32);
+        let n = orow.len();
+        let (r0, r1) = (&buf0[..n], &buf1[..n]);
+        for x in 0..n {
+            let h0 = ((r0[x] as u16 as u32 * b0) >> 16) as u16;
+            let h1 = ((r1[x] as u16 as u32 * b1) >> 16) as u16;
+            orow[x] = ((h0 + h1 + 2) >> 2).min(255) as u8;
         }
     }
     Ok(GrayImage::from_raw(new_w, new_h, out).expect("buffer size"))
@@ -200,38 +238,42 @@ pub fn pyr_down(image: &GrayImage) -> Result<GrayImage, Error> {
     }
     let (dw, dh) = (w.div_ceil(2), h.div_ceil(2));
     let src = image.as_raw();
-    // Column taps of each destination column; interior columns read 2x-2..=2x+2 directly.
-    let taps: Vec<[usize; 5]> = (0..dw)
-        .map(|x| std::array::from_fn(|k| reflect_101(2 * x as i64 + k as i64 - 2, w as i64)))
-        .collect();
-    let hrow = |row: &[u8], out: &mut [u32]| {
-        for (o, t) in out.iter_mut().zip(&taps) {
-            *o = row[t[2]] as u32 * 6
-                + (row[t[1]] as u32 + row[t[3]] as u32) * 4
-                + row[t[0]] as u32
-                + row[t[4]] as u32;
-        }
+    let row = |y: i64| {
+        let ry = reflect_101(y, h as i64);
+        &src[ry * w..(ry + 1) * w]
     };
-    // Ring of the five horizontally filtered rows 2y-2..=2y+2.
-    let mut ring = vec![vec![0u32; dw]; 5];
-    let mut ring_row = [i64::MIN; 5];
+    // The filter is separable and all sums are exact integers, so filtering the five source rows
+    // vertically first (contiguous, vectorisable) gives OpenCV's horizontal-then-vertical result.
+    // Vertical sums are at most 16·255 = 4080, full sums at most 65280 + 128: u16 suffices.
+    // The vertical result is extended by reflection (`ext[i] = v[reflect(i − 2)]`, 2·dw + 4
+    // values) and split into even and odd samples, so destination x is
+    // `e[x] + 4·o[x] + 6·e[x+1] + 4·o[x+1] + e[x+2]` on contiguous slices.
+    let ext_len = 2 * dw + 4;
+    let mut ext = vec![0u16; ext_len];
+    let mut even = vec![0u16; dw + 2];
+    let mut odd = vec![0u16; dw + 2];
     let mut out = vec![0u8; dw * dh];
+    let inner = w.min(ext_len - 2);
     for (y, orow) in out.chunks_exact_mut(dw).enumerate() {
-        let mut idx = [0usize; 5];
-        for (k, slot) in idx.iter_mut().enumerate() {
-            let sy = 2 * y as i64 + k as i64 - 2;
-            let r = sy.rem_euclid(5) as usize;
-            if ring_row[r] != sy {
-                let ry = reflect_101(sy, h as i64);
-                hrow(&src[ry * w..(ry + 1) * w], &mut ring[r]);
-                ring_row[r] = sy;
-            }
-            *slot = r;
+        let y2 = 2 * y as i64;
+        let (r0, r1, r2, r3, r4) = (row(y2 - 2), row(y2 - 1), row(y2), row(y2 + 1), row(y2 + 2));
+        let v = &mut ext[2..2 + inner];
+        for (i, o) in v.iter_mut().enumerate() {
+            *o = r2[i] as u16 * 6 + (r1[i] as u16 + r3[i] as u16) * 4 + r0[i] as u16 + r4[i] as u16;
         }
-        let [r0, r1, r2, r3, r4] = idx.map(|r| &ring[r]);
-        for (x, o) in orow.iter_mut().enumerate() {
-            let v = r2[x] * 6 + (r1[x] + r3[x]) * 4 + r0[x] + r4[x];
-            *o = ((v + 128) >> 8).min(255) as u8;
+        for i in (0..2).chain(2 + inner..ext_len) {
+            ext[i] = ext[2 + reflect_101(i as i64 - 2, w as i64)];
+        }
+        for ((pair, e), o) in ext.chunks_exact(2).zip(even.iter_mut()).zip(odd.iter_mut()) {
+            *e = pair[0];
+            *o = pair[1];
+        }
+        let (e0, e1, e2) = (&even[..dw], &even[1..dw + 1], &even[2..dw + 2]);
+        let (o0, o1) = (&odd[..dw], &odd[1..dw + 1]);
+        let orow = &mut orow[..dw];
+        for x in 0..dw {
+            let t = e0[x] + 4 * (o0[x] + o1[x]) + 6 * e1[x] + e2[x];
+            orow[x] = ((t + 128) >> 8) as u8;
         }
     }
     Ok(GrayImage::from_raw(dw as u32, dh as u32, out).expect("buffer size"))
