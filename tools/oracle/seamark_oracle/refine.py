@@ -416,16 +416,33 @@ def pyramid_cases(grays):
     return cases
 
 
+def build_info():
+    """What decides the non-portable arithmetic: IPP's CPU path (cornerSubPix sampling) and
+    OpenBLAS's kernel (cv::gemm from 100 rows on, in the contour line fit)."""
+    import ctypes
+    import glob
+
+    info = {"opencv": cv2.__version__, "ipp": cv2.ipp.getIppVersion()}
+    libs = glob.glob(os.path.join(os.path.dirname(cv2.__file__), "..", "opencv_*.libs", "libopenblas*"))
+    if libs:
+        lib = ctypes.CDLL(libs[0])
+        lib.openblas_get_corename.restype = ctypes.c_char_p
+        lib.openblas_get_config.restype = ctypes.c_char_p
+        info["openblas"] = lib.openblas_get_config().decode()
+        info["openblas_core"] = lib.openblas_get_corename().decode()
+    return info
+
+
 def export():
     cv2.setNumThreads(1)
     assert cv2.ipp.useIPP(), "the goldens are for OpenCV with IPP enabled (the default)"
     grays = fixture_grays()
     loaders = {f["name"]: {"loader": loader, "sha256": sha256(img)} for f, img, loader in grays}
     write_json(os.path.join(GOLDEN, "refine_subpix.json"),
-               {"fixtures": loaders, "cases": subpix_cases(grays)})
+               {"build": build_info(), "fixtures": loaders, "cases": subpix_cases(grays)})
     fixtures, cross = contour_cases(grays)
     write_json(os.path.join(GOLDEN, "refine_contour.json"),
-               {"fixtures": loaders, "crosscheck": cross, "images": fixtures})
+               {"build": build_info(), "fixtures": loaders, "crosscheck": cross, "images": fixtures})
     write_json(os.path.join(GOLDEN, "refine_detect.json"),
                {"fixtures": loaders, "detections": detect_cases(grays)})
     write_json(os.path.join(GOLDEN, "pyramid.json"), {"fixtures": loaders, "cases": pyramid_cases(grays)})
