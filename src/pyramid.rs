@@ -402,6 +402,15 @@ mod tests {
     }
 
     #[test]
+    fn optimal_level_is_smallest_positive_margin() {
+        // perimeters scaled to 879.7, 439.9, 219.9, 109.9 against 128: level 2 is closest above
+        assert_eq!(optimal_pyramid_level(&[1920, 960, 480, 240], 873, 400, 128), 2);
+        // nothing above the minimum: level 0
+        assert_eq!(optimal_pyramid_level(&[100, 50], 100, 64, 128), 0);
+        assert_eq!(optimal_pyramid_level(&[], 100, 64, 128), 0);
+    }
+
+    #[test]
     fn aruco3_plan_1080p() {
         let p = aruco3_plan(1920, 1080, 32, 0.02).unwrap();
         assert_eq!(p.fxfy, 32.0f32 / (32.0 + 1920.0 * 0.02f32));

@@ -275,3 +275,102 @@ fn detector_subpix_step_matches_opencv() {
     assert!(worst <= 1e-3, "worst {worst}");
     assert_eq!(exact, markers);
 }
+
+#[derive(Deserialize)]
+struct Aruco3Golden {
+    fixtures: BTreeMap<String, Loader>,
+    detections: Vec<Aruco3Detection>,
+}
+
+#[derive(Deserialize)]
+struct Aruco3Detection {
+    image: String,
+    #[serde(default)]
+    aruco3_chain: Option<Aruco3Chain>,
+}
+
+#[derive(Deserialize)]
+struct Aruco3Chain {
+    ratio: f32,
+    fxfy: f64,
+    segmentation_size: [u32; 2],
+    segmentation_sha256: String,
+    num_levels: i32,
+    closest_level: i32,
+    markers_in_output: usize,
+    reproduced: usize,
+    markers: Vec<Aruco3Marker>,
+}
+
+#[derive(Deserialize)]
+struct Aruco3Marker {
+    id: i32,
+    segmentation_corners: [[f64; 2]; 4],
+    corners: [[f64; 2]; 4],
+}
+
+/// `detectMarkers` with `useAruco3Detection` (minMarkerLengthRatioOriginalImg 0.02): seamark's
+/// scale plan, segmentation resize, pyramid and pyramid corner refinement turn the detector's
+/// unrefined corners on the segmentation image into exactly OpenCV's output corners.
+#[test]
+fn aruco3_chain_matches_opencv() {
+    use seamark::pyramid::{aruco3_plan, build_pyramid, resize_linear};
+    use seamark::refine::refine_marker_subpix_pyramid;
+    let g: Aruco3Golden = common::read_golden("refine_detect.json");
+    let mut images = Images::new(g.fixtures);
+    let (mut frames, mut markers, mut output) = (0, 0, 0);
+    for det in &g.detections {
+        let Some(chain) = &det.aruco3_chain else {
+            continue;
+        };
+        let img = images.get(&det.image).clone();
+        let plan = aruco3_plan(img.width(), img.height(), 32, chain.ratio).unwrap();
+        assert_eq!(plan.fxfy, chain.fxfy as f32, "{}", det.image);
+        assert_eq!(
+            plan.segmentation_size,
+            (chain.segmentation_size[0], chain.segmentation_size[1])
+        );
+        assert_eq!(plan.num_levels, chain.num_levels, "{}", det.image);
+        assert_eq!(plan.closest_level, chain.closest_level, "{}", det.image);
+        let (sw, sh) = plan.segmentation_size;
+        let small = resize_linear(&img, sw, sh).unwrap();
+        assert_eq!(
+            common::sha256_hex(small.as_raw()),
+            chain.segmentation_sha256
+        );
+        let pyramid = build_pyramid(&img, plan.num_levels.max(0) as usize).unwrap();
+        let closest = plan.closest_level as usize;
+        let scale_init = pyramid[closest].width() as f32 / sw as f32;
+        for m in &chain.markers {
+            let mut c: Vec<[f32; 2]> = m
+                .segmentation_corners
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32])
+                .collect();
+            refine_marker_subpix_pyramid(
+                &pyramid,
+                closest,
+                scale_init,
+                &mut c,
+                &SubpixParams::default(),
+            )
+            .unwrap();
+            let want: Vec<[f32; 2]> = m
+                .corners
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32])
+                .collect();
+            assert_eq!(c, want, "{} marker {}", det.image, m.id);
+            markers += 1;
+        }
+        assert_eq!(chain.reproduced, chain.markers.len());
+        output += chain.markers_in_output;
+        frames += 1;
+    }
+    eprintln!("Aruco3 chain: {frames} frames, {markers} of {output} output markers bit-identical");
+    assert!(frames > 30 && markers > 60, "{frames} {markers}");
+    assert_eq!(
+        markers, output,
+        "some Aruco3 markers could not be reconstructed by the oracle"
+    );
+}

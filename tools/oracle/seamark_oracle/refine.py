@@ -343,6 +343,45 @@ def corners_json(corners):
     return [[[f32(v) for v in p] for p in c] for c in corners]
 
 
+def aruco3_chain(img, dict_name, ids, corners, ratio=0.02):
+    """The Aruco3 SUBPIX chain, reconstructed: the detector's unrefined corners on the downscaled
+    segmentation image (found here by detectMarkers(NONE) on cv2.resize of the image), and the
+    final corners (findCornerInPyrImage: scale to the closest pyramid level, then double and
+    cornerSubPix level by level). Each marker is kept only if that reconstruction gives exactly
+    OpenCV's Aruco3 output (``reproduced`` counts them)."""
+    h, w = img.shape
+    fxfy = F(F(32) / F(F(32) + F(F(max(w, h)) * F(ratio))))
+    if fxfy == 1:
+        return None
+    sw, sh = int(np.rint(F(fxfy * F(w)))), int(np.rint(F(fxfy * F(h))))
+    small = cv2.resize(img, (sw, sh), interpolation=cv2.INTER_LINEAR)
+    area = F(h * w)
+    num_levels = int(F(np.log2(F(area / F(32 * 32)))) / F(2))
+    closest = int(np.rint(F(np.log2(F(area / F(F(area * fxfy) * fxfy)))) / F(2)))
+    pyr = [img]
+    for _ in range(num_levels):
+        pyr.append(cv2.pyrDown(pyr[-1]))
+    ids0, c0, _ = detect(small, dict_name)
+    markers = []
+    for mid, want in zip(ids, corners):
+        for q in (q for i, q in zip(ids0, c0) if i == mid):
+            p = q.reshape(-1, 1, 2).astype(np.float32).copy()
+            scale = F(F(pyr[closest].shape[1]) / F(sw))
+            if scale != 1:
+                p = (p * scale).astype(np.float32)
+            for idx in range(closest - 1, -1, -1):
+                p = (p * F(2)).astype(np.float32)
+                win = 5 if max(pyr[idx].shape) > 1080 else 3
+                p = cv2.cornerSubPix(pyr[idx], p, (win, win), (-1, -1), CRIT_DETECTOR)
+            if np.array_equal(p.reshape(4, 2), want):
+                markers.append({"id": mid, "segmentation_corners": corners_json([q])[0],
+                                "corners": corners_json([want])[0]})
+                break
+    return {"ratio": ratio, "fxfy": f32(fxfy), "segmentation_size": [sw, sh],
+            "segmentation_sha256": sha256(small), "num_levels": num_levels, "closest_level": closest,
+            "markers_in_output": len(ids), "reproduced": len(markers), "markers": markers}
+
+
 def detect_cases(grays):
     out = []
     for f, img, loader in grays:
@@ -358,6 +397,9 @@ def detect_cases(grays):
         ids, corners, nrej = detect(img, dict_name, None, useAruco3Detection=True,
                                     minMarkerLengthRatioOriginalImg=0.02)
         rec["aruco3_0.02"] = {"ids": ids, "corners": corners_json(corners), "rejected": nrej}
+        chain = aruco3_chain(img, dict_name, ids, corners)
+        if chain:
+            rec["aruco3_chain"] = chain
         out.append(rec)
     return out
 
