@@ -404,7 +404,10 @@ mod tests {
     #[test]
     fn optimal_level_is_smallest_positive_margin() {
         // perimeters scaled to 879.7, 439.9, 219.9, 109.9 against 128: level 2 is closest above
-        assert_eq!(optimal_pyramid_level(&[1920, 960, 480, 240], 873, 400, 128), 2);
+        assert_eq!(
+            optimal_pyramid_level(&[1920, 960, 480, 240], 873, 400, 128),
+            2
+        );
         // nothing above the minimum: level 0
         assert_eq!(optimal_pyramid_level(&[100, 50], 100, 64, 128), 0);
         assert_eq!(optimal_pyramid_level(&[], 100, 64, 128), 0);
