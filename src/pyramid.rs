@@ -282,12 +282,18 @@ pub fn pyr_down(image: &GrayImage) -> Result<GrayImage, Error> {
 /// `cv::buildPyramid(src, dst, max_level)`: level 0 is the image, level `i` is
 /// [`pyr_down`] of level `i − 1`; `max_level + 1` images.
 ///
-/// Errors: an empty image.
+/// Errors: an empty image, or more than 64 levels (every level past the 32nd of any image is
+/// 1×1).
 pub fn build_pyramid(image: &GrayImage, max_level: usize) -> Result<Vec<GrayImage>, Error> {
     if image.width() == 0 || image.height() == 0 {
         return Err(Error::InvalidArgument(
             "buildPyramid: the image is empty".into(),
         ));
+    }
+    if max_level > 64 {
+        return Err(Error::InvalidArgument(format!(
+            "buildPyramid: {max_level} levels requested, at most 64 are supported"
+        )));
     }
     let mut levels = Vec::with_capacity(max_level + 1);
     levels.push(image.clone());

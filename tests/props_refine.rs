@@ -149,6 +149,8 @@ fn degenerate_sizes_do_not_panic() {
     assert!(resize_linear(&empty, 3, 3).is_err());
     assert!(pyr_down(&empty).is_err());
     assert!(build_pyramid(&empty, 2).is_err());
+    assert!(build_pyramid(&GrayImage::new(4, 4), usize::MAX).is_err());
+    assert_eq!(build_pyramid(&GrayImage::new(4, 4), 40).unwrap().len(), 41);
     let img = GrayImage::new(20, 20);
     assert!(resize_linear(&img, 0, 3).is_err());
     let mut p = [[5.0f32, 5.0]];
