@@ -17,6 +17,8 @@ pub mod filestorage;
 pub mod method;
 pub mod params;
 pub mod pose;
+pub mod pyramid;
+pub mod refine;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;

@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import corpus, detect, dictionaries, pose, random_images
+from seamark_oracle import corpus, detect, dictionaries, pose, random_images, refine
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -15,6 +15,7 @@ STAGES = {
     "random_images": random_images.export,
     "detect": detect.export,
     "pose": pose.export,
+    "refine": refine.export,
 }
 
 
