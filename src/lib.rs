@@ -11,8 +11,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod contours;
 pub mod dictionary;
 mod error;
+pub mod geometry;
+pub mod polygon;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
+pub use geometry::{Point, Point2f};

@@ -1,0 +1,516 @@
+//! Border following: the contours of a binary image exactly as OpenCV 4.14's
+//! `cv::findContours(image, contours, RETR_LIST, CHAIN_APPROX_NONE)` returns them
+//! (imgproc/src/contours_new.cpp, and imgproc/src/contours_truco.cpp for the path the ArUco
+//! detector takes).
+//!
+//! # What OpenCV computes
+//! Nonzero pixels are foreground. The image is padded by one background pixel on every side
+//! (`copyMakeBorder(.., BORDER_CONSTANT, 0)`), so foreground touching `x = 0`, `x = W−1`,
+//! `y = 0` or `y = H−1` is traced like any other; coordinates are those of the unpadded image.
+//! Then Suzuki & Abe's border following (1985) with 8-connected foreground:
+//!
+//! * Rows are scanned top to bottom, each left to right. A pixel starts an **outer border** when
+//!   it is foreground, not yet on a traced border, and its left neighbour is background. A
+//!   background pixel starts a **hole border**, traced from its left neighbour, when that left
+//!   neighbour is foreground and was not marked "right" (see below) by an earlier trace.
+//! * Directions are chain codes 0…7 = E, NE, N, NW, W, SW, S, SE (`y` grows downwards, so
+//!   increasing codes turn counter-clockwise on screen). At the start pixel `i0` the first
+//!   neighbour `i1` is searched clockwise (decreasing codes) starting just before W (outer) or
+//!   E (hole); if there is none the contour is the single pixel `i0`. Otherwise, from each pixel
+//!   the next one is the first foreground neighbour counter-clockwise after the direction back to
+//!   the previous pixel (after `i1` at the start). Every visited pixel is emitted, the start pixel
+//!   first; the trace stops when it is at `i1` about to step onto `i0`, so `i0` is not repeated.
+//!   A filled rectangle's contour thus starts at its top-left pixel and goes down its left edge
+//!   first; a hole's starts at the pixel left of the hole's first pixel and goes up-right first.
+//! * A visited pixel whose search passed over its east neighbour (so that neighbour is
+//!   background) is marked "right"; any other visited pixel is marked "visited" unless already
+//!   marked. Marks are what stop a border from being traced twice.
+//! * `RETR_LIST` returns the contours in the **reverse** of the order they were found
+//!   (OpenCV's contour tree lists the root's children newest first; the TRUCO path reverses its
+//!   list explicitly).
+//!
+//! OpenCV 4.14 has two implementations behind `findContours`: when the caller asks for no
+//! hierarchy (the ArUco detector's `_findMarkerContours`) it runs the new TRUCO tracer
+//! (`findTRUContours`); otherwise (e.g. every call from Python, which always receives the
+//! hierarchy) the Suzuki scanner of contours_new.cpp. Both produce the same list; the oracle
+//! checks this on every test input (see tests/fixtures/README.md, `golden/contours.json`).
+//!
+//! # Use
+//! [`find_contours`] returns every contour as its own `Vec`. The detector, which sees 10⁵
+//! contours per threshold scale and keeps a few thousand, should use a [`ContourFinder`] (reusable
+//! buffers) with a length filter: every border is still traced (the marks need it) but only the
+//! kept ones are stored, all in one flat point buffer ([`Contours`]).
+
+use image::GrayImage;
+
+use crate::Error;
+use crate::geometry::Point;
+
+/// Background.
+const BG: u8 = 0;
+/// Foreground not (yet) on a traced border (OpenCV: value 1 after its `threshold`).
+const FG: u8 = 1;
+/// Foreground on a traced border (OpenCV: `nbd`).
+const VISITED: u8 = 2;
+/// Foreground on a traced border whose east neighbour was examined and is background
+/// (OpenCV: `nbd | 0x80`, "right" flag).
+const RIGHT: u8 = 3;
+
+/// Chain-code steps: 0 = E, 1 = NE, 2 = N, 3 = NW, 4 = W, 5 = SW, 6 = S, 7 = SE.
+const DX: [i32; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
+const DY: [i32; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
+
+/// The largest width or height OpenCV can represent after padding (`int` sizes).
+const MAX_SIDE: u32 = (i32::MAX - 2) as u32;
+
+/// One contour: the border pixels in tracing order (OpenCV's `std::vector<cv::Point>`).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Contour {
+    /// The border pixels, start pixel first, each 8-adjacent to the next and the last to the
+    /// first (a single pixel for an isolated pixel).
+    pub points: Vec<Point>,
+}
+
+impl Contour {
+    /// Number of points.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when the contour has no points (never for a contour from [`find_contours`]).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// Contours stored in one flat point buffer, in OpenCV's list order.
+///
+/// Filled by [`ContourFinder::find`] (reuse it across calls to avoid allocations).
+#[derive(Debug, Clone, Default)]
+pub struct Contours {
+    /// Points of the kept contours, in the order they were traced (the reverse of OpenCV's list).
+    points: Vec<Point>,
+    /// Per kept contour, in tracing order: offset of its first point in `points` and its number
+    /// in tracing order among all contours.
+    spans: Vec<(usize, usize)>,
+    /// Number of contours traced, kept or not.
+    total: usize,
+}
+
+impl Contours {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of contours kept.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.spans.len()
+    }
+
+    /// True when no contour was kept.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.spans.is_empty()
+    }
+
+    /// Number of contours OpenCV returns for the image, before the length filter.
+    #[inline]
+    pub fn total_found(&self) -> usize {
+        self.total
+    }
+
+    /// Contour `i` in OpenCV's order (0 = OpenCV's first contour among those kept).
+    pub fn get(&self, i: usize) -> Option<&[Point]> {
+        let k = self.spans.len().checked_sub(1)?.checked_sub(i)?;
+        Some(self.span(k))
+    }
+
+    /// The index in OpenCV's unfiltered `findContours` list of kept contour `i`.
+    pub fn opencv_index(&self, i: usize) -> Option<usize> {
+        let k = self.spans.len().checked_sub(1)?.checked_sub(i)?;
+        Some(self.total - 1 - self.spans[k].1)
+    }
+
+    /// The kept contours in OpenCV's order.
+    pub fn iter(&self) -> impl DoubleEndedIterator<Item = &[Point]> + ExactSizeIterator + '_ {
+        (0..self.spans.len()).rev().map(move |k| self.span(k))
+    }
+
+    /// Copies the kept contours into one `Vec` each, in OpenCV's order.
+    pub fn to_vec(&self) -> Vec<Contour> {
+        self.iter()
+            .map(|p| Contour { points: p.to_vec() })
+            .collect()
+    }
+
+    fn span(&self, k: usize) -> &[Point] {
+        let start = self.spans[k].0;
+        let end = self
+            .spans
+            .get(k + 1)
+            .map_or(self.points.len(), |&(next, _)| next);
+        &self.points[start..end]
+    }
+
+    fn clear(&mut self) {
+        self.points.clear();
+        self.spans.clear();
+        self.total = 0;
+    }
+}
+
+/// Every contour of `binary` (nonzero = foreground), exactly as OpenCV 4.14's
+/// `findContours(binary, RETR_LIST, CHAIN_APPROX_NONE)`: same contours, same point sequences
+/// (start pixel and direction), same list order. See the [module documentation](self).
+///
+/// Errors: `InvalidArgument` when a side exceeds `i32::MAX − 2` (OpenCV cannot represent it).
+pub fn find_contours(binary: &GrayImage) -> Result<Vec<Contour>, Error> {
+    let mut out = Contours::new();
+    ContourFinder::new().find(binary, 0, usize::MAX, &mut out)?;
+    Ok(out.to_vec())
+}
+
+/// The contours of `binary` with `min_len <= len <= max_len` points, in OpenCV's order (the
+/// subsequence of [`find_contours`]'s list that passes the filter). The ArUco detector keeps
+/// contours with `minPerimeterPixels <= size <= maxPerimeterPixels`.
+pub fn find_contours_filtered(
+    binary: &GrayImage,
+    min_len: usize,
+    max_len: usize,
+) -> Result<Contours, Error> {
+    let mut out = Contours::new();
+    ContourFinder::new().find(binary, min_len, max_len, &mut out)?;
+    Ok(out)
+}
+
+/// Reusable working memory for contour finding: the padded label image (one byte per pixel)
+/// and the point buffers. Create one per thread and call [`find`](Self::find) for each image.
+#[derive(Debug, Clone, Default)]
+pub struct ContourFinder {
+    /// `(W + 2) × (H + 2)` labels: [`BG`], [`FG`], [`VISITED`], [`RIGHT`].
+    labels: Vec<u8>,
+    /// Scratch points of the contour being traced (visitor API).
+    scratch: Vec<Point>,
+}
+
+impl ContourFinder {
+    /// A finder with no memory allocated yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Traces every contour of `binary` and stores in `out` (cleared first) those with
+    /// `min_len <= len <= max_len` points, in OpenCV's order.
+    pub fn find(
+        &mut self,
+        binary: &GrayImage,
+        min_len: usize,
+        max_len: usize,
+        out: &mut Contours,
+    ) -> Result<(), Error> {
+        out.clear();
+        let Some(mut tracer) = self.prepare(binary)? else {
+            return Ok(());
+        };
+        let points = &mut out.points;
+        let spans = &mut out.spans;
+        let mut seq = 0usize;
+        tracer.scan(points, |points, start| {
+            let len = points.len() - start;
+            if len >= min_len && len <= max_len {
+                spans.push((start, seq));
+            } else {
+                points.truncate(start);
+            }
+            seq += 1;
+        });
+        out.total = seq;
+        Ok(())
+    }
+
+    /// Calls `visit` with every contour of `binary` in the order they are traced, which is the
+    /// **reverse** of OpenCV's list order; returns the number of contours.
+    pub fn for_each_traced<F: FnMut(&[Point])>(
+        &mut self,
+        binary: &GrayImage,
+        mut visit: F,
+    ) -> Result<usize, Error> {
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        let mut count = 0usize;
+        if let Some(mut tracer) = self.prepare(binary)? {
+            tracer.scan(&mut scratch, |points, start| {
+                visit(&points[start..]);
+                points.clear();
+                count += 1;
+            });
+        }
+        self.scratch = scratch;
+        Ok(count)
+    }
+
+    /// Copies `binary` into the padded label image; `None` for an empty image.
+    fn prepare(&mut self, binary: &GrayImage) -> Result<Option<Tracer<'_>>, Error> {
+        let (w, h) = binary.dimensions();
+        if w > MAX_SIDE || h > MAX_SIDE {
+            return Err(Error::InvalidArgument(format!(
+                "find_contours: image {w}×{h} is larger than OpenCV's limit of {MAX_SIDE} per side"
+            )));
+        }
+        if w == 0 || h == 0 {
+            return Ok(None);
+        }
+        let (w, h) = (w as usize, h as usize);
+        let pw = w + 2;
+        let ph = h + 2;
+        let total = pw
+            .checked_mul(ph)
+            .ok_or_else(|| Error::InvalidArgument("find_contours: image too large".into()))?;
+        self.labels.clear();
+        self.labels.resize(total, BG);
+        let src = binary.as_raw();
+        for (dst, row) in self.labels[pw..]
+            .chunks_exact_mut(pw)
+            .zip(src.chunks_exact(w))
+        {
+            for (d, &s) in dst[1..=w].iter_mut().zip(row) {
+                *d = (s != 0) as u8;
+            }
+        }
+        Ok(Some(Tracer::new(&mut self.labels, pw, ph)))
+    }
+}
+
+/// The border follower over a padded label image.
+struct Tracer<'a> {
+    labels: &'a mut [u8],
+    pw: usize,
+    ph: usize,
+    /// Index offsets of the chain-code neighbours, repeated twice (codes 0…15).
+    off: [isize; 16],
+}
+
+impl<'a> Tracer<'a> {
+    fn new(labels: &'a mut [u8], pw: usize, ph: usize) -> Self {
+        let step = pw as isize;
+        let mut off = [0isize; 16];
+        for (k, o) in off.iter_mut().enumerate() {
+            *o = DX[k & 7] as isize + DY[k & 7] as isize * step;
+        }
+        Tracer {
+            labels,
+            pw,
+            ph,
+            off,
+        }
+    }
+
+    /// Raster scan; calls `done(points, start)` after each traced contour, whose points are
+    /// `points[start..]`.
+    fn scan<F: FnMut(&mut Vec<Point>, usize)>(&mut self, points: &mut Vec<Point>, mut done: F) {
+        let pw = self.pw;
+        // The last interior column; the scan, like OpenCV's, never starts anything at x = pw − 1.
+        let end = pw - 1;
+        for y in 1..self.ph - 1 {
+            let row0 = y * pw;
+            let mut x = 1usize;
+            loop {
+                // Start of a run of foreground: its left neighbour is background.
+                x = next_nonzero(&self.labels[row0..row0 + end], x);
+                if x >= end {
+                    break;
+                }
+                if self.labels[row0 + x] == FG {
+                    let start = points.len();
+                    self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
+                    done(points, start);
+                }
+                // End of the run: the first background pixel (the right padding is background).
+                let b = next_zero(&self.labels[row0..row0 + pw], x + 1);
+                if b > end {
+                    break;
+                }
+                if self.labels[row0 + b - 1] != RIGHT {
+                    let start = points.len();
+                    self.trace(row0 + b - 1, b as i32 - 2, y as i32 - 1, true, points);
+                    done(points, start);
+                }
+                x = b + 1;
+            }
+        }
+    }
+
+    /// Follows the border that starts at label index `i0` (image point `x0, y0`), marking it,
+    /// and appends its points to `out` (OpenCV's `icvFetchContourEx`, CHAIN_APPROX_NONE).
+    #[inline]
+    fn trace(&mut self, i0: usize, x0: i32, y0: i32, hole: bool, out: &mut Vec<Point>) {
+        let labels = &mut *self.labels;
+        let off = &self.off;
+        let at = |i: usize, s: usize| i.wrapping_add_signed(off[s]);
+
+        // First neighbour, searched clockwise from just before W (outer) or E (hole).
+        let s_end = if hole { 0 } else { 4 };
+        let mut s = s_end;
+        let i1 = loop {
+            s = (s + 7) & 7;
+            let i = at(i0, s);
+            if labels[i] != BG || s == s_end {
+                break i;
+            }
+        };
+        if s == s_end {
+            // Isolated pixel.
+            labels[i0] = RIGHT;
+            out.push(Point::new(x0, y0));
+            return;
+        }
+
+        let (mut x, mut y) = (x0, y0);
+        let mut i3 = i0;
+        loop {
+            let back = s;
+            // Counter-clockwise from the direction after `back`; the previous pixel (at `back`
+            // + 8) is foreground, so this always succeeds within 8 steps.
+            let mut t = s;
+            let mut i4 = i3;
+            while t < 15 {
+                t += 1;
+                i4 = at(i3, t);
+                if labels[i4] != BG {
+                    break;
+                }
+            }
+            let d = t & 7;
+            // The search passed direction 0 (E) iff it wrapped to 1 ..= back.
+            if d.wrapping_sub(1) < back {
+                labels[i3] = RIGHT;
+            } else if labels[i3] == FG {
+                labels[i3] = VISITED;
+            }
+            out.push(Point::new(x, y));
+            x += DX[d];
+            y += DY[d];
+            if i4 == i0 && i3 == i1 {
+                break;
+            }
+            i3 = i4;
+            s = (d + 4) & 7;
+        }
+    }
+}
+
+#[inline]
+fn load8(c: &[u8]) -> u64 {
+    u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]])
+}
+
+/// Index of the first nonzero byte of `row` at or after `i`, or `row.len()`.
+#[inline]
+fn next_nonzero(row: &[u8], mut i: usize) -> usize {
+    if i < row.len() && row[i] != 0 {
+        return i;
+    }
+    while i + 8 <= row.len() {
+        let w = load8(&row[i..i + 8]);
+        if w != 0 {
+            return i + (w.trailing_zeros() / 8) as usize;
+        }
+        i += 8;
+    }
+    while i < row.len() && row[i] == 0 {
+        i += 1;
+    }
+    i
+}
+
+/// Index of the first zero byte of `row` at or after `i`, or `row.len()`.
+#[inline]
+fn next_zero(row: &[u8], mut i: usize) -> usize {
+    const LO: u64 = 0x0101_0101_0101_0101;
+    const HI: u64 = 0x8080_8080_8080_8080;
+    if i < row.len() && row[i] == 0 {
+        return i;
+    }
+    while i + 8 <= row.len() {
+        let w = load8(&row[i..i + 8]);
+        // Lowest set high bit marks the first zero byte (borrows only corrupt higher bytes).
+        let z = w.wrapping_sub(LO) & !w & HI;
+        if z != 0 {
+            return i + (z.trailing_zeros() / 8) as usize;
+        }
+        i += 8;
+    }
+    while i < row.len() && row[i] != 0 {
+        i += 1;
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn img(w: u32, h: u32, rows: &[&str]) -> GrayImage {
+        GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([if rows[y as usize].as_bytes()[x as usize] == b'#' {
+                255
+            } else {
+                0
+            }])
+        })
+    }
+
+    fn pts(c: &Contour) -> Vec<(i32, i32)> {
+        c.points.iter().map(|p| (p.x, p.y)).collect()
+    }
+
+    #[test]
+    fn scanners_find_the_first_byte() {
+        let mut row = vec![0u8; 40];
+        for k in 0..40 {
+            row.iter_mut().for_each(|v| *v = 0);
+            row[k] = 7;
+            assert_eq!(next_nonzero(&row, 0), k);
+            assert_eq!(next_nonzero(&row, k + 1), 40);
+            row.iter_mut().for_each(|v| *v = 3);
+            row[k] = 0;
+            assert_eq!(next_zero(&row, 0), k);
+            assert_eq!(next_zero(&row, k + 1), 40);
+        }
+    }
+
+    #[test]
+    fn filled_square_and_its_hole() {
+        // 3×3 ring: outer border from the top-left pixel down the left side, then the hole.
+        let c = find_contours(&img(3, 3, &["###", "#.#", "###"])).unwrap();
+        assert_eq!(c.len(), 2);
+        // OpenCV's order is the reverse of discovery: the hole (found second) comes first.
+        assert_eq!(pts(&c[0]), vec![(0, 1), (1, 0), (2, 1), (1, 2)]);
+        assert_eq!(
+            pts(&c[1]),
+            vec![
+                (0, 0),
+                (0, 1),
+                (0, 2),
+                (1, 2),
+                (2, 2),
+                (2, 1),
+                (2, 0),
+                (1, 0)
+            ]
+        );
+    }
+
+    #[test]
+    fn single_pixel_and_empty() {
+        let c = find_contours(&img(1, 1, &["#"])).unwrap();
+        assert_eq!(c.len(), 1);
+        assert_eq!(pts(&c[0]), vec![(0, 0)]);
+        assert!(find_contours(&GrayImage::new(0, 5)).unwrap().is_empty());
+        assert!(find_contours(&GrayImage::new(4, 4)).unwrap().is_empty());
+    }
+}
