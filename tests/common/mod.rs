@@ -2,6 +2,7 @@
 //! images the oracle also generates (tools/oracle/seamark_oracle/random_images.py).
 #![allow(dead_code)]
 
+pub mod binary_inputs;
 pub mod random_images;
 
 use serde::Deserialize;
