@@ -60,6 +60,9 @@ const RIGHT: u8 = 3;
 const DX: [i32; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
 const DY: [i32; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
 
+/// Zero bytes after the padded image (see [`Tracer::neighbours`]).
+const SLACK: usize = 8;
+
 /// The largest width or height OpenCV can represent after padding (`int` sizes).
 const MAX_SIDE: u32 = (i32::MAX - 2) as u32;
 
@@ -191,7 +194,7 @@ pub fn find_contours_filtered(
 /// and the point buffers. Create one per thread and call [`find`](Self::find) for each image.
 #[derive(Debug, Clone, Default)]
 pub struct ContourFinder {
-    /// `(W + 2) × (H + 2)` labels: [`BG`], [`FG`], [`VISITED`], [`RIGHT`].
+    /// `(W + 2) × (H + 2)` labels ([`BG`], [`FG`], [`VISITED`], [`RIGHT`]) and [`SLACK`] zeros.
     labels: Vec<u8>,
     /// Scratch points of the contour being traced (visitor API).
     scratch: Vec<Point>,
@@ -270,13 +273,18 @@ impl ContourFinder {
         let total = pw
             .checked_mul(ph)
             .ok_or_else(|| Error::InvalidArgument("find_contours: image too large".into()))?;
-        self.labels.clear();
-        self.labels.resize(total, BG);
+        // Every byte is rewritten below, so only growth pays for zeroing. `SLACK` bytes after
+        // the bottom row let the tracer load 4 bytes at the last interior pixel's lower right.
+        self.labels.resize(total + SLACK, BG);
+        self.labels[..pw].fill(BG);
+        self.labels[(ph - 1) * pw..].fill(BG);
         let src = binary.as_raw();
-        for (dst, row) in self.labels[pw..]
+        for (dst, row) in self.labels[pw..(ph - 1) * pw]
             .chunks_exact_mut(pw)
             .zip(src.chunks_exact(w))
         {
+            dst[0] = BG;
+            dst[w + 1] = BG;
             for (d, &s) in dst[1..=w].iter_mut().zip(row) {
                 *d = (s != 0) as u8;
             }
@@ -413,6 +421,21 @@ fn load8(c: &[u8]) -> u64 {
 fn next_nonzero(row: &[u8], mut i: usize) -> usize {
     if i < row.len() && row[i] != 0 {
         return i;
+    }
+    if i + 8 <= row.len() {
+        let w = load8(&row[i..i + 8]);
+        if w != 0 {
+            return i + (w.trailing_zeros() / 8) as usize;
+        }
+        i += 8;
+    }
+    // Long background stretches: 32 bytes per step.
+    while i + 32 <= row.len() {
+        let c = &row[i..i + 32];
+        if (load8(&c[0..8]) | load8(&c[8..16]) | load8(&c[16..24]) | load8(&c[24..32])) != 0 {
+            break;
+        }
+        i += 32;
     }
     while i + 8 <= row.len() {
         let w = load8(&row[i..i + 8]);

@@ -21,6 +21,8 @@ pub struct InputSpec {
     pub name: Option<String>,
     #[serde(default)]
     pub rows: Option<Vec<String>>,
+    #[serde(default)]
+    pub file: Option<String>,
     pub width: u32,
     pub height: u32,
     pub image_sha256: String,
@@ -41,6 +43,7 @@ impl InputSpec {
                 self.rule.as_deref().unwrap_or("?")
             ),
             "tricky" => format!("tricky {}", self.name.as_deref().unwrap_or("?")),
+            "png" => format!("binary PNG {}", self.name.as_deref().unwrap_or("?")),
             other => format!("{other} input"),
         }
     }
@@ -85,6 +88,7 @@ impl InputBuilder {
                 let rows = spec.rows.as_ref().expect("tricky input without rows");
                 from_rows(rows)
             }
+            "png" => read_gray_png(&root().join(spec.file.as_deref().expect("png input file"))),
             other => panic!("unknown input source {other:?}: update tests/common/binary_inputs.rs"),
         };
         assert_eq!(

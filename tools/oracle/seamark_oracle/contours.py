@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from . import corpus, random_images
-from .common import GOLDEN, ROOT, sha256, splitmix64, write_json
+from .common import GOLDEN, ROOT, rel, sha256, splitmix64, write_bytes, write_json
 
 # Inputs whose contours have at most this many points in total are stored in full.
 FULL_POINTS = 600
@@ -74,7 +74,27 @@ def tricky_inputs():
         yield {"source": "tricky", "name": name, "rows": rows}, img
 
 
-INPUT_SOURCES = [fixture_inputs, random_inputs, tricky_inputs]
+def adaptive_png_inputs():
+    """The detector's real input: adaptiveThreshold(MEAN_C, BINARY_INV, win, 7) of 1080p frames,
+    stored as PNG in golden/contours/ (also the benchmark images of benches/contours.rs).
+    "noisy": uw_1080p_10_inv plus seeded noise in [-15, 15] (sum of two 4-bit SplitMix64 fields),
+    like a noisy camera frame (~10^5 contours)."""
+    gray, _ = corpus.opencv_gray(os.path.join(ROOT, "tests/fixtures/images/synthetic/uw_1080p_10_inv.jpg"))
+    h, w = gray.shape
+    r = splitmix64(0xBE9C4, h * w).reshape(h, w)
+    noise = (r & np.uint64(15)).astype(np.int64) + ((r >> np.uint64(8)) & np.uint64(15)).astype(np.int64) - 15
+    noisy = np.clip(gray.astype(np.int64) + noise, 0, 255).astype(np.uint8)
+    for name, src, win in [("uw_1080p_10_inv_at23", gray, 23), ("uw_1080p_10_inv_noisy_at3", noisy, 3),
+                           ("uw_1080p_10_inv_noisy_at23", noisy, 23)]:
+        b = cv2.adaptiveThreshold(src, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, win, 7)
+        path = os.path.join(GOLDEN, "contours", f"{name}.png")
+        ok, png = cv2.imencode(".png", b, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        assert ok
+        write_bytes(path, png.tobytes())
+        yield {"source": "png", "file": rel(path), "name": name}, b
+
+
+INPUT_SOURCES = [fixture_inputs, random_inputs, tricky_inputs, adaptive_png_inputs]
 
 
 def gt(img, t):
