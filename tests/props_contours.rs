@@ -1,0 +1,209 @@
+//! Properties of `find_contours` and the polygon functions on random binary images.
+
+use image::GrayImage;
+use proptest::prelude::*;
+use seamark::Point;
+use seamark::contours::{ContourFinder, Contours, find_contours, find_contours_filtered};
+use seamark::polygon::{approx_poly_dp, arc_length, is_contour_convex};
+use std::collections::HashSet;
+
+/// A random binary image up to `max`×`max` (sides may be 0), foreground values 1..=255.
+fn binary(max: u32) -> impl Strategy<Value = GrayImage> {
+    (0..=max, 0..=max, 0u32..=100).prop_flat_map(|(w, h, density)| {
+        let n = (w * h) as usize;
+        prop::collection::vec((0u32..100, 1u8..=255), n).prop_map(move |px| {
+            let data = px
+                .into_iter()
+                .map(|(r, v)| if r < density { v } else { 0 })
+                .collect();
+            GrayImage::from_raw(w, h, data).unwrap()
+        })
+    })
+}
+
+fn fg(img: &GrayImage, x: i32, y: i32) -> bool {
+    x >= 0
+        && y >= 0
+        && (x as u32) < img.width()
+        && (y as u32) < img.height()
+        && img.get_pixel(x as u32, y as u32)[0] != 0
+}
+
+/// Foreground pixels with a background (or outside) 4-neighbour.
+fn border_pixels(img: &GrayImage) -> HashSet<(i32, i32)> {
+    let mut s = HashSet::new();
+    for y in 0..img.height() as i32 {
+        for x in 0..img.width() as i32 {
+            if fg(img, x, y)
+                && (!fg(img, x - 1, y)
+                    || !fg(img, x + 1, y)
+                    || !fg(img, x, y - 1)
+                    || !fg(img, x, y + 1))
+            {
+                s.insert((x, y));
+            }
+        }
+    }
+    s
+}
+
+fn rect_image(w: u32, h: u32, rx: u32, ry: u32, rw: u32, rh: u32) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([if x >= rx && x < rx + rw && y >= ry && y < ry + rh {
+            255
+        } else {
+            0
+        }])
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn contours_are_closed_8_connected_borders(img in binary(24)) {
+        let contours = find_contours(&img).unwrap();
+        let border = border_pixels(&img);
+        let mut covered = HashSet::new();
+        for c in &contours {
+            prop_assert!(!c.points.is_empty());
+            for (k, p) in c.points.iter().enumerate() {
+                prop_assert!(fg(&img, p.x, p.y), "point {p:?} is not foreground");
+                prop_assert!(border.contains(&(p.x, p.y)), "point {p:?} is not on a border");
+                covered.insert((p.x, p.y));
+                if c.points.len() > 1 {
+                    let q = c.points[(k + 1) % c.points.len()];
+                    let step = ((q.x - p.x).abs(), (q.y - p.y).abs());
+                    prop_assert!(step.0 <= 1 && step.1 <= 1 && step != (0, 0),
+                        "{p:?} -> {q:?} is not an 8-neighbour step");
+                }
+            }
+        }
+        // Every border pixel lies on some traced border.
+        prop_assert_eq!(covered, border);
+    }
+
+    #[test]
+    fn filter_keeps_the_subsequence_in_order(img in binary(32), lo in 0usize..12, span in 0usize..40) {
+        let all = find_contours(&img).unwrap();
+        let hi = lo + span;
+        let kept = find_contours_filtered(&img, lo, hi).unwrap();
+        prop_assert_eq!(kept.total_found(), all.len());
+        let expected: Vec<usize> = (0..all.len())
+            .filter(|&i| (lo..=hi).contains(&all[i].len()))
+            .collect();
+        prop_assert_eq!(kept.len(), expected.len());
+        for (k, &i) in expected.iter().enumerate() {
+            prop_assert_eq!(kept.opencv_index(k), Some(i));
+            prop_assert_eq!(kept.get(k), Some(all[i].points.as_slice()));
+        }
+        prop_assert_eq!(kept.get(expected.len()), None);
+    }
+
+    #[test]
+    fn visitor_sees_the_reverse_order(img in binary(20)) {
+        let all = find_contours(&img).unwrap();
+        let mut seen: Vec<Vec<Point>> = Vec::new();
+        let n = ContourFinder::new().for_each_traced(&img, |c| seen.push(c.to_vec())).unwrap();
+        prop_assert_eq!(n, all.len());
+        seen.reverse();
+        let all: Vec<Vec<Point>> = all.into_iter().map(|c| c.points).collect();
+        prop_assert_eq!(seen, all);
+    }
+
+    #[test]
+    fn reused_finder_equals_a_fresh_one(imgs in prop::collection::vec(binary(20), 1..6)) {
+        let mut finder = ContourFinder::new();
+        let mut set = Contours::new();
+        for img in &imgs {
+            finder.find(img, 0, usize::MAX, &mut set).unwrap();
+            prop_assert_eq!(set.to_vec(), find_contours(img).unwrap());
+        }
+    }
+
+    #[test]
+    fn any_nonzero_value_is_foreground(img in binary(20)) {
+        let as_255 = GrayImage::from_fn(img.width(), img.height(), |x, y| {
+            image::Luma([if img.get_pixel(x, y)[0] != 0 { 255 } else { 0 }])
+        });
+        prop_assert_eq!(find_contours(&img).unwrap(), find_contours(&as_255).unwrap());
+    }
+
+    #[test]
+    fn no_panic_on_thin_or_empty_images(w in 0u32..300, h in 0u32..3, v in 0u8..=255, transpose: bool) {
+        let (w, h) = if transpose { (h, w) } else { (w, h) };
+        let img = GrayImage::from_pixel(w, h, image::Luma([v]));
+        let c = find_contours(&img).unwrap();
+        if w == 0 || h == 0 || v == 0 {
+            prop_assert!(c.is_empty());
+        } else {
+            // A constant foreground image is one outer border along the image edge.
+            prop_assert_eq!(c.len(), 1);
+            let n = if w == 1 || h == 1 { 2 * (w.max(h) as usize) - 2 } else { 2 * (w + h) as usize - 4 };
+            prop_assert_eq!(c[0].len(), n.max(1));
+        }
+    }
+
+    #[test]
+    fn filled_rectangle_has_one_contour_and_four_corners(
+        w in 8u32..60, h in 8u32..60, fx in 0u32..100, fy in 0u32..100, fw in 0u32..100, fh in 0u32..100,
+    ) {
+        // A rectangle of 5+ pixels a side, aspect at most 3, anywhere (also touching the edges).
+        let rw = 5 + fw * (w - 5) / 100;
+        let rh = (5 + fh * (h - 5) / 100).clamp(rw.div_ceil(3).max(5), 3 * rw);
+        prop_assume!(rh <= h);
+        let rx = fx * (w - rw) / 100;
+        let ry = fy * (h - rh) / 100;
+        let img = rect_image(w, h, rx, ry, rw, rh);
+        let c = find_contours(&img).unwrap();
+        prop_assert_eq!(c.len(), 1);
+        let pts = &c[0].points;
+        prop_assert_eq!(pts.len(), 2 * (rw + rh) as usize - 4);
+        let (x0, y0, x1, y1) = (rx as i32, ry as i32, (rx + rw - 1) as i32, (ry + rh - 1) as i32);
+        // OpenCV's start: the top-left pixel, then down the left edge.
+        prop_assert_eq!(pts[0], Point::new(x0, y0));
+        prop_assert_eq!(pts[1], Point::new(x0, y0 + 1));
+        let a = approx_poly_dp(pts, 0.03 * pts.len() as f64, true).unwrap();
+        prop_assert_eq!(a.len(), 4, "{:?}", a);
+        prop_assert!(is_contour_convex(&a));
+        let corners = [Point::new(x0, y0), Point::new(x0, y1), Point::new(x1, y1), Point::new(x1, y0)];
+        let k = corners.iter().position(|&p| p == a[0]).expect("first vertex is a corner");
+        for j in 0..4 {
+            prop_assert_eq!(a[j], corners[(k + j) % 4]);
+        }
+        prop_assert_eq!(arc_length(&a, true), 2.0 * f64::from(rw - 1 + rh - 1));
+    }
+
+    #[test]
+    fn approx_keeps_endpoints_of_open_curves_and_is_a_subsequence(img in binary(24), rate in 0.0f64..0.3) {
+        for c in find_contours(&img).unwrap() {
+            let pts = &c.points;
+            for closed in [true, false] {
+                let a = approx_poly_dp(pts, rate * pts.len() as f64, closed).unwrap();
+                prop_assert!(!a.is_empty() && a.len() <= pts.len());
+                prop_assert!(a.iter().all(|p| pts.contains(p)));
+                if !closed && pts.len() > 1 && pts[0] != pts[pts.len() - 1] {
+                    prop_assert_eq!(a[0], pts[0]);
+                    prop_assert_eq!(a[a.len() - 1], pts[pts.len() - 1]);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn rectangle_with_hole_lists_the_hole_first() {
+    let mut img = rect_image(12, 10, 1, 1, 10, 8);
+    for y in 3..7 {
+        for x in 4..8 {
+            img.put_pixel(x, y, image::Luma([0]));
+        }
+    }
+    let c = find_contours(&img).unwrap();
+    assert_eq!(c.len(), 2);
+    // Found second (its first background pixel comes after the outer border's start), so
+    // listed first; it starts left of the hole's first pixel and goes up-right.
+    assert_eq!(c[0].points[0], Point::new(3, 3));
+    assert_eq!(c[0].points[1], Point::new(4, 2));
+    assert_eq!(c[1].points[0], Point::new(1, 1));
+}
