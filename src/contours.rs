@@ -31,15 +31,19 @@
 //!
 //! OpenCV 4.14 has two implementations behind `findContours`: when the caller asks for no
 //! hierarchy (the ArUco detector's `_findMarkerContours`) it runs the new TRUCO tracer
-//! (`findTRUContours`); otherwise (e.g. every call from Python, which always receives the
-//! hierarchy) the Suzuki scanner of contours_new.cpp. Both produce the same list; the oracle
-//! checks this on every test input (see tests/fixtures/README.md, `golden/contours.json`).
+//! (`findTRUContours`, which starts each step's search one direction later and stops on Jacob's
+//! criterion, then reverses its list); otherwise (e.g. every call from Python, which always
+//! receives the hierarchy) the Suzuki scanner of contours_new.cpp. They give the same list: the
+//! oracle compares every nonzero-area contour of every test input through both (TRUCO is
+//! reachable from Python only through `SimpleBlobDetector`, which drops zero-area contours), with
+//! 1 and 4 threads (see tests/fixtures/README.md, `golden/contours.json`).
 //!
 //! # Use
 //! [`find_contours`] returns every contour as its own `Vec`. The detector, which sees 10⁵
-//! contours per threshold scale and keeps a few thousand, should use a [`ContourFinder`] (reusable
-//! buffers) with a length filter: every border is still traced (the marks need it) but only the
-//! kept ones are stored, all in one flat point buffer ([`Contours`]).
+//! contours per threshold scale and keeps a few hundred, should use a [`ContourFinder`] (reusable
+//! buffers, one per thread) with a length filter: every border is still traced (the marks need
+//! it) but only the kept ones are stored, all in one flat point buffer ([`Contours`]); after the
+//! first image of a size nothing is allocated.
 
 use image::GrayImage;
 

@@ -29,20 +29,26 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 IMAGES = ["uw_1080p_10_inv_at23", "uw_1080p_10_inv_noisy_at3", "uw_1080p_10_inv_noisy_at23"]
 
 
-def median_time(fn, repeat):
+def times(fn, repeat):
+    """(median, min) wall time of `repeat` calls."""
     ts = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
         ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
+    return statistics.median(ts), min(ts)
 
 
 def criterion(group, name):
-    path = os.path.join(ROOT, "target", "criterion", "contours", group, name, "new", "estimates.json")
+    """(median estimate, fastest sample's time per iteration) of a criterion benchmark."""
+    base = os.path.join(ROOT, "target", "criterion", "contours", group, name, "new")
     try:
-        with open(path) as f:
-            return json.load(f)["median"]["point_estimate"] / 1e9
+        with open(os.path.join(base, "estimates.json")) as f:
+            median = json.load(f)["median"]["point_estimate"] / 1e9
+        with open(os.path.join(base, "sample.json")) as f:
+            s = json.load(f)
+        fastest = min(t / n for t, n in zip(s["times"], s["iters"])) / 1e9
+        return median, fastest
     except OSError:
         return None
 
@@ -62,9 +68,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=15)
     args = ap.parse_args()
     cv2.setNumThreads(1)
-    print(f"OpenCV {cv2.__version__}, 1 thread; seamark = criterion median (target/criterion)")
-    print(f"{'image':28} {'contours':>9} {'OpenCV op':>13} {'OpenCV ms':>10} "
-          f"{'seamark op':>16} {'seamark ms':>10} {'speed-up':>8}")
+    print(f"OpenCV {cv2.__version__}, 1 thread, median / min of {args.repeat} runs; "
+          "seamark: criterion median estimate / fastest sample (target/criterion)")
+    print(f"{'image':27} {'contours':>8} {'OpenCV op':>12} {'OpenCV ms':>15} "
+          f"{'seamark op':>15} {'seamark ms':>15} {'speed-up':>13}")
     for name in IMAGES:
         img = cv2.imread(os.path.join(ROOT, "tests/fixtures/golden/contours", f"{name}.png"),
                          cv2.IMREAD_GRAYSCALE)
@@ -88,13 +95,16 @@ def main():
             ("approx_quads", quads, [("approx_quads", "approx_quads")]),
         ]
         for op, fn, ours in rows:
-            t_cv = median_time(fn, args.repeat)
+            cv_med, cv_min = times(fn, args.repeat)
             for label, group in ours:
-                t_rs = criterion(group, name)
-                rs = f"{t_rs * 1e3:10.3f}" if t_rs else f"{'n/a':>10}"
-                ratio = f"{t_cv / t_rs:7.2f}x" if t_rs else f"{'n/a':>8}"
-                print(f"{name:28} {len(contours):9d} {op:>13} {t_cv * 1e3:10.3f} "
-                      f"{label:>16} {rs} {ratio}")
+                rs = criterion(group, name)
+                if rs:
+                    ours_ms = f"{rs[0] * 1e3:7.3f}/{rs[1] * 1e3:7.3f}"
+                    ratio = f"{cv_med / rs[0]:5.2f}x/{cv_min / rs[1]:5.2f}x"
+                else:
+                    ours_ms, ratio = f"{'n/a':>15}", f"{'n/a':>13}"
+                print(f"{name:27} {len(contours):8d} {op:>12} {cv_med * 1e3:7.3f}/{cv_min * 1e3:7.3f} "
+                      f"{label:>15} {ours_ms} {ratio}")
 
 
 if __name__ == "__main__":
