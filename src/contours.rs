@@ -385,14 +385,17 @@ impl<'a> Tracer<'a> {
         let mut i3 = i0;
         loop {
             let back = s;
-            // Counter-clockwise from the direction after `back`; the previous pixel (at `back`
-            // + 8) is foreground, so this always succeeds within 8 steps.
-            let mut t = s;
-            let mut i4 = i3;
-            while t < 15 {
-                t += 1;
-                i4 = at(i3, t);
-                if labels[i4] != BG {
+            // Counter-clockwise from the direction after `back`. The previous pixel (at
+            // `back` + 8; `i1` at the start) is foreground, so when none of the seven
+            // directions before it is, the step goes back to it (OpenCV searches on up to
+            // code 15 but cannot pass it).
+            let mut t = s + 8;
+            let mut i4 = at(i3, t);
+            for k in s + 1..s + 8 {
+                let i = at(i3, k);
+                if labels[i] != BG {
+                    t = k;
+                    i4 = i;
                     break;
                 }
             }
