@@ -64,9 +64,6 @@ const RIGHT: u8 = 3;
 const DX: [i32; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
 const DY: [i32; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
 
-/// Zero bytes after the padded image (see [`Tracer::neighbours`]).
-const SLACK: usize = 8;
-
 /// The largest width or height OpenCV can represent after padding (`int` sizes).
 const MAX_SIDE: u32 = (i32::MAX - 2) as u32;
 
@@ -198,7 +195,7 @@ pub fn find_contours_filtered(
 /// and the point buffers. Create one per thread and call [`find`](Self::find) for each image.
 #[derive(Debug, Clone, Default)]
 pub struct ContourFinder {
-    /// `(W + 2) × (H + 2)` labels ([`BG`], [`FG`], [`VISITED`], [`RIGHT`]) and [`SLACK`] zeros.
+    /// `(W + 2) × (H + 2)` labels: [`BG`], [`FG`], [`VISITED`], [`RIGHT`].
     labels: Vec<u8>,
     /// Scratch points of the contour being traced (visitor API).
     scratch: Vec<Point>,
@@ -277,9 +274,8 @@ impl ContourFinder {
         let total = pw
             .checked_mul(ph)
             .ok_or_else(|| Error::InvalidArgument("find_contours: image too large".into()))?;
-        // Every byte is rewritten below, so only growth pays for zeroing. `SLACK` bytes after
-        // the bottom row let the tracer load 4 bytes at the last interior pixel's lower right.
-        self.labels.resize(total + SLACK, BG);
+        // Every byte is rewritten below, so only growth pays for zeroing.
+        self.labels.resize(total, BG);
         self.labels[..pw].fill(BG);
         self.labels[(ph - 1) * pw..].fill(BG);
         let src = binary.as_raw();
