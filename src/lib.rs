@@ -11,16 +11,20 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod contours;
 pub mod dictionary;
 mod error;
 pub mod filestorage;
+pub mod geometry;
 pub mod method;
 pub mod params;
+pub mod polygon;
 pub mod pose;
 pub mod pyramid;
 pub mod refine;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
+pub use geometry::{Point, Point2f};
 pub use method::{Method, Select};
 pub use params::{CornerRefineMethod, DetectorParameters};

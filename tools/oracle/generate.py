@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import corpus, detect, dictionaries, pose, random_images, refine
+from seamark_oracle import contours, corpus, detect, dictionaries, pose, random_images, refine
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -16,6 +16,7 @@ STAGES = {
     "detect": detect.export,
     "pose": pose.export,
     "refine": refine.export,
+    "contours": contours.export,
 }
 
 
