@@ -27,9 +27,29 @@ def write_text(path, text):
     write_bytes(path, text.encode("utf-8"))
 
 
+def canonical_json(obj, level=0):
+    """Canonical JSON text: sorted keys, one mapping entry per line (one space of indent per
+    level), lists of scalars on one line, Python's shortest round-trip floats."""
+    pad = " " * (level + 1)
+    if isinstance(obj, dict):
+        if not obj:
+            return "{}"
+        items = [f"{pad}{json.dumps(str(k))}: {canonical_json(obj[k], level + 1)}" for k in sorted(obj)]
+        return "{\n" + ",\n".join(items) + "\n" + " " * level + "}"
+    if isinstance(obj, (list, tuple)):
+        if all(not isinstance(x, (dict, list, tuple)) for x in obj):
+            return json.dumps(list(obj), allow_nan=False, separators=(",", ":"))
+        if all(isinstance(x, (list, tuple)) and all(not isinstance(y, (dict, list, tuple)) for y in x) for x in obj):
+            # a matrix / point list: one line
+            return "[" + ",".join(json.dumps(list(x), allow_nan=False, separators=(",", ":")) for x in obj) + "]"
+        items = [pad + canonical_json(x, level + 1) for x in obj]
+        return "[\n" + ",\n".join(items) + "\n" + " " * level + "]"
+    return json.dumps(obj, allow_nan=False)
+
+
 def write_json(path, obj):
-    """Canonical JSON: sorted keys, one space indent, Python's shortest round-trip floats."""
-    write_text(path, json.dumps(obj, indent=1, sort_keys=True, allow_nan=False) + "\n")
+    """Writes canonical_json(obj) and a final newline."""
+    write_text(path, canonical_json(obj) + "\n")
 
 
 def sha256(data):

@@ -19,7 +19,7 @@ from . import random_images
 from .common import FIXTURES, GOLDEN, ROOT, f32, sha256, splitmix64, write_json
 
 F = np.float32
-SMALL = 4096
+SMALL = 256  # full pixels in the golden only for tiny images (corpus size)
 SEED_SUBPIX = 0x5EA3_0004_0000_0001
 SEED_RESIZE = 0x5EA3_0004_0000_0002
 

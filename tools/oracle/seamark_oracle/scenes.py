@@ -301,10 +301,10 @@ def scene_specs():
         inverted = i % 2 == 1
         specs[f"dict_{short}"] = {
             "seed": 1000 + i,
-            "size": (640, 480),
+            "size": (512, 384),
             "dictionary": name,
             "markers": 3,
-            "side": (70, 130),
+            "side": (60, 104),
             "tilt": 0.07,
             "angle": (-180, 180),
             "style": "inverted" if inverted else "normal",
@@ -333,7 +333,7 @@ def scene_specs():
             },
             "uw_uneven_light": {
                 "seed": 2004, "size": (1024, 768), "dictionary": "DICT_6X6_250", "markers": 6,
-                "side": (90, 150), "style": "inverted", "colour": True, "format": "png",
+                "side": (90, 150), "style": "inverted", "colour": True, "format": "jpg",
                 "effects": dict(uw, uneven_light=0.5, spotlight=(0.2, 0.2, 0.35, 0.85)),
             },
             "uw_heavy_haze": {
