@@ -35,6 +35,13 @@ impl Point2f {
     }
 }
 
+impl From<Point> for [i32; 2] {
+    #[inline]
+    fn from(p: Point) -> Self {
+        [p.x, p.y]
+    }
+}
+
 impl From<Point> for Point2f {
     /// OpenCV's `Point2f((float)p.x, (float)p.y)`.
     #[inline]

@@ -479,14 +479,15 @@ pub fn refine_marker_subpix_pyramid(
 /// Errors where OpenCV throws: the first corner is not on the contour, or a run has fewer than two
 /// points. OpenCV initialises only the first corner's index to "not found" (`int cornerIndex[4] =
 /// {-1}`); a missing later corner counts as index 0, and so it does here.
-pub fn refine_candidate_lines(
-    contour: &[ContourPoint],
+pub fn refine_candidate_lines<P: Copy + Into<ContourPoint>>(
+    contour: &[P],
     corners: &mut [[f32; 2]; 4],
 ) -> Result<(), Error> {
     let mut runs: [Vec<[f32; 2]>; 5] = Default::default();
     let mut corner_index: [i64; 4] = [-1, 0, 0, 0];
     let mut group = 4;
-    for (i, p) in contour.iter().enumerate() {
+    for (i, &p) in contour.iter().enumerate() {
+        let p: ContourPoint = p.into();
         let p = [p[0] as f32, p[1] as f32];
         for (j, c) in corners.iter().enumerate() {
             if *c == p {

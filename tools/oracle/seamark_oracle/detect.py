@@ -133,6 +133,13 @@ def iterative(det, gray):
     }
 
 
+def param_text(v):
+    """A DetectorParameters override as the text `--param NAME=VALUE` takes."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v)
+
+
 def fixture_gray(entry, gray_golden):
     g, _ = opencv_gray(os.path.join(ROOT, entry["file"]))
     assert sha256(g) == gray_golden[entry["name"]]["sha256"], entry["name"]
@@ -183,6 +190,7 @@ def export():
                 # OpenCV refuses the input (e.g. Aruco3 on an image of fewer than 256 pixels:
                 # buildPyramid gets a negative level count); seamark must return an error too.
                 r = {"error": str(ex).strip().splitlines()[-1]}
+            r["params"] = {k: param_text(v) for k, v in overrides.items()}
             record["sets"][name] = r
         det = detector(dict_name, {})
         record["methods"] = {
