@@ -11,8 +11,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bits;
 pub mod dictionary;
 mod error;
+pub mod warp;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
