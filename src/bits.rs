@@ -319,10 +319,20 @@ pub struct Match {
 
 /// OpenCV's `CellBitMasks`: the inner cells as two bit masks packed like `bytesList`
 /// (row-major, most significant bit first, the last byte's bits in its low end):
-/// `not0` = ratio `> t` (the cell is not black), `not1` = ratio `< 1 − t` (not white).
+/// `not0` = ratio `> t` (the cell is not black), `not1` = ratio `< 1 − t` (not white). The
+/// bytes are held in 64-bit words (eight bytes per word, big-endian) so that a distance is a few
+/// word operations; the packing does not change which bits are compared.
 struct CellBitMasks {
-    not0: Vec<u8>,
-    not_xor: Vec<u8>,
+    nbytes: usize,
+    not0: Vec<u64>,
+    not_xor: Vec<u64>,
+}
+
+/// `bytes` as big-endian 64-bit words, the last one padded with zero bytes.
+fn words(bytes: &[u8]) -> impl Iterator<Item = u64> + '_ {
+    bytes
+        .chunks(8)
+        .map(|c| c.iter().fold(0u64, |w, &b| (w << 8) | b as u64))
 }
 
 impl CellBitMasks {
@@ -347,8 +357,12 @@ impl CellBitMasks {
             not0[byte] = b0;
             not1[byte] = b1;
         }
-        let not_xor = not0.iter().zip(&not1).map(|(a, b)| a ^ b).collect();
-        CellBitMasks { not0, not_xor }
+        let not_xor: Vec<u8> = not0.iter().zip(&not1).map(|(a, b)| a ^ b).collect();
+        CellBitMasks {
+            nbytes,
+            not0: words(&not0).collect(),
+            not_xor: words(&not_xor).collect(),
+        }
     }
 
     /// Wrong cells against one packed rotation: a cell is wrong when the code bit is 0 and the
@@ -356,22 +370,26 @@ impl CellBitMasks {
     /// `popcount(not0 ^ ((not0 ^ not1) & code))`.
     #[inline]
     fn distance(&self, code: &[u8]) -> u32 {
+        if let ([a], [x]) = (self.not0.as_slice(), self.not_xor.as_slice()) {
+            // Up to 8 × 8 cells: one word.
+            let c = code.iter().fold(0u64, |w, &b| (w << 8) | b as u64);
+            return (a ^ (x & c)).count_ones();
+        }
         self.not0
             .iter()
             .zip(&self.not_xor)
-            .zip(code)
-            .map(|((&a, &x), &c)| (a ^ (x & c)).count_ones())
+            .zip(words(code))
+            .map(|((&a, &x), c)| (a ^ (x & c)).count_ones())
             .sum()
     }
 
     /// Smallest distance to marker `id` over the first `rotations` rotations and the first
     /// rotation reaching it (stopping at a perfect match), as `hammingDistanceToId`.
     fn distance_to_id(&self, dictionary: &Dictionary, id: usize, rotations: usize) -> (u32, u8) {
-        let nbytes = dictionary.bytes_per_rotation();
         let row = dictionary.bytes_list_row(id);
         let mut best = (dictionary.marker_size() * dictionary.marker_size()) as u32 + 1;
         let mut rotation = 0u8;
-        for (r, code) in row.chunks_exact(nbytes).take(rotations).enumerate() {
+        for (r, code) in row.chunks_exact(self.nbytes).take(rotations).enumerate() {
             let d = self.distance(code);
             if d < best {
                 best = d;

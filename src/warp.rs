@@ -389,16 +389,20 @@ pub fn warp_perspective_nearest_inverse(
     GrayImage::from_raw(width, height, out).expect("buffer has width × height bytes")
 }
 
+/// `1.5 · 2⁵²`: adding it to a double of magnitude below 2⁵¹ rounds it to an integer, half to
+/// even (the default rounding mode), and leaves that integer in two's complement in the low
+/// 32 bits of the sum's representation — no libm call and no float-to-int conversion.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
 /// Rounds a source coordinate as `WarpPerspectiveInvoker` does: clamp to the `int` range, round
-/// half to even (`cvRound` / `_mm_cvtpd_epi32`), saturate to `short`. NaN gives `None` (OpenCV
-/// maps it outside every image it accepts).
+/// half to even (`cvRound` / `_mm_cvtpd_epi32`), saturate to `short`. NaN becomes `INT_MIN`, as
+/// in OpenCV's SIMD path (OpenCV's scalar tail gives `INT_MAX`; both lie outside every image
+/// OpenCV accepts, so the pixel gets the border value either way).
 #[inline(always)]
-fn source_index(v: f64) -> Option<i32> {
-    if v.is_nan() {
-        return None;
-    }
-    let r = v.clamp(i32::MIN as f64, i32::MAX as f64).round_ties_even() as i32;
-    Some(r.clamp(i16::MIN as i32, i16::MAX as i32))
+fn source_index(v: f64) -> i32 {
+    let v = v.max(i32::MIN as f64).min(i32::MAX as f64);
+    let r = (v + ROUND_MAGIC).to_bits() as u32 as i32;
+    r.clamp(i16::MIN as i32, i16::MAX as i32)
 }
 
 /// The nearest-neighbour warp core, writing `dst_w × dst_h` bytes (row-major) into `out` from an
@@ -426,14 +430,8 @@ pub(crate) fn warp_nearest_into(
     }
     let bh0 = dst_h.min(16);
     let bw0 = (1024 / bh0).min(dst_w);
-    let inside = |sx: Option<i32>, sy: Option<i32>| -> Option<usize> {
-        let (sx, sy) = (sx?, sy?);
-        if sx >= 0 && sy >= 0 && (sx as usize) < src_w && (sy as usize) < src_h {
-            Some(sy as usize * src_w + sx as usize)
-        } else {
-            None
-        }
-    };
+    const LANES: usize = 8;
+    let (sw, sh) = (src_w as u64, src_h as u64);
     for (y, row) in out.chunks_exact_mut(dst_w).enumerate() {
         let yf = y as f64;
         for (bx, block) in row.chunks_mut(bw0).enumerate() {
@@ -441,16 +439,27 @@ pub(crate) fn warp_nearest_into(
             let x0 = m[0] * xf + m[1] * yf + m[2];
             let y0 = m[3] * xf + m[4] * yf + m[5];
             let w0 = m[6] * xf + m[7] * yf + m[8];
-            for (x1, px) in block.iter_mut().enumerate() {
-                let x1 = x1 as f64;
-                let w = w0 + m[6] * x1;
-                let w = if w != 0.0 { 1.0 / w } else { 0.0 };
-                let sx = source_index((x0 + m[0] * x1) * w);
-                let sy = source_index((y0 + m[3] * x1) * w);
-                *px = match inside(sx, sy) {
-                    Some(i) => src[i],
-                    None => 0,
-                };
+            for (chunk_index, chunk) in block.chunks_mut(LANES).enumerate() {
+                // Coordinates for LANES pixels at once (vectorisable), then the gathers.
+                let base = chunk_index * LANES;
+                let mut sx = [0i32; LANES];
+                let mut sy = [0i32; LANES];
+                for lane in 0..LANES {
+                    let x1 = (base + lane) as f64;
+                    let w = w0 + m[6] * x1;
+                    let w = if w != 0.0 { 1.0 / w } else { 0.0 };
+                    sx[lane] = source_index((x0 + m[0] * x1) * w);
+                    sy[lane] = source_index((y0 + m[3] * x1) * w);
+                }
+                for ((px, &x), &y) in chunk.iter_mut().zip(&sx).zip(&sy) {
+                    // (unsigned) comparisons, as remapNearest: negative coordinates fail too.
+                    let (x, y) = (x as i64 as u64, y as i64 as u64);
+                    *px = if x < sw && y < sh {
+                        src[(y * sw + x) as usize]
+                    } else {
+                        0
+                    };
+                }
             }
         }
     }
@@ -512,6 +521,42 @@ mod tests {
         let out = warp_perspective_nearest_inverse(&img, &m_inv, 8, 1);
         // 0, 0.5→0, 1, 1.5→2, 2, 2.5→2, 3, 3.5→4
         assert_eq!(out.as_raw(), &[0, 0, 1, 2, 2, 2, 3, 4]);
+    }
+
+    #[test]
+    fn magic_rounding_is_round_half_even() {
+        let mut vals = vec![
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -1.5,
+            -2.5,
+            0.49999999999999994,
+            32766.5,
+            32767.5,
+            -32768.5,
+            2147483646.5,
+            2147483647.0,
+            -2147483648.0,
+            1e300,
+            -1e300,
+        ];
+        let mut z = 0x1234_5678_u64;
+        for _ in 0..100_000 {
+            z = z
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = ((z >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 80000.0;
+            vals.push(v);
+            vals.push(v.round() + 0.5);
+        }
+        for v in vals {
+            let want = (v.clamp(i32::MIN as f64, i32::MAX as f64).round_ties_even() as i32)
+                .clamp(i16::MIN as i32, i16::MAX as i32);
+            assert_eq!(source_index(v), want, "{v}");
+        }
+        assert_eq!(source_index(f64::NAN), i16::MIN as i32);
     }
 
     #[test]
