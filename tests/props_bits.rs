@@ -122,6 +122,15 @@ fn shifted(corners: [[f32; 2]; 4], shift: usize) -> [[f32; 2]; 4] {
     std::array::from_fn(|i| corners[(i + shift) % 4])
 }
 
+/// The rotation OpenCV reports for a marker seen in `rotation`: the first rotation with the
+/// same code (they differ only for rotationally symmetric markers, e.g. DICT_ARUCO_ORIGINAL 1023,
+/// whose 180° rotation is itself; `hammingDistanceToId` stops at the first perfect match).
+fn reported_rotation(dict: &Dictionary, id: usize, rotation: usize) -> usize {
+    (0..4)
+        .find(|&r| dict.rotation_bytes(id, r) == dict.rotation_bytes(id, rotation))
+        .expect("rotation itself matches")
+}
+
 fn capacity(dict: &Dictionary) -> usize {
     (dict.max_correction_bits() as f64 * BitParams::default().error_correction_rate) as usize
 }
@@ -227,11 +236,15 @@ proptest! {
         let found = bits::identify_candidate(&image, &candidate, case.dictionary(), &BitParams::default(), 1.0)
             .unwrap();
         let found = found.unwrap_or_else(|| panic!("{case:?} not identified"));
+        let rotation = reported_rotation(case.dictionary(), case.id(), case.shift);
         prop_assert_eq!(found.id, case.id());
-        prop_assert_eq!(found.rotation as usize, case.shift);
+        prop_assert_eq!(found.rotation as usize, rotation);
         prop_assert!(!found.inverted);
-        prop_assert_eq!(found.corners, own);
-        prop_assert_eq!(bits::correct_corner_position(candidate, found.rotation), own);
+        prop_assert_eq!(found.corners, bits::correct_corner_position(candidate, found.rotation));
+        if rotation == case.shift {
+            // The corrected corners start at the marker's own top-left.
+            prop_assert_eq!(found.corners, own);
+        }
     }
 
     /// Errors up to the correction capacity are corrected, one more is not (rendered markers).
@@ -246,7 +259,8 @@ proptest! {
         let (image, candidate, _) = case.scene(&flips[..cap], false);
         let found = bits::identify_candidate(&image, &candidate, dict, &params, 1.0).unwrap();
         let found = found.unwrap_or_else(|| panic!("{case:?} with {cap} errors not identified"));
-        prop_assert_eq!((found.id, found.rotation as usize), (case.id(), case.shift));
+        let rotation = reported_rotation(dict, case.id(), case.shift);
+        prop_assert_eq!((found.id, found.rotation as usize), (case.id(), rotation));
 
         let (image, candidate, _) = case.scene(&flips, false);
         let found = bits::identify_candidate(&image, &candidate, dict, &params, 1.0).unwrap();
@@ -266,8 +280,11 @@ proptest! {
         let inverted = BitParams { detect_inverted_marker: true, ..normal };
         let found = bits::identify_candidate(&image, &candidate, dict, &inverted, 1.0).unwrap();
         let found = found.unwrap_or_else(|| panic!("{case:?} inverted not identified"));
-        prop_assert_eq!((found.id, found.rotation as usize, found.inverted), (case.id(), case.shift, true));
-        prop_assert_eq!(found.corners, own);
+        let rotation = reported_rotation(dict, case.id(), case.shift);
+        prop_assert_eq!((found.id, found.rotation as usize, found.inverted), (case.id(), rotation, true));
+        if rotation == case.shift {
+            prop_assert_eq!(found.corners, own);
+        }
         // A normal marker is still found, and as normal, with the flag on.
         let (image, candidate, _) = case.scene(&[], false);
         let found = bits::identify_candidate(&image, &candidate, dict, &inverted, 1.0).unwrap();
@@ -297,6 +314,7 @@ proptest! {
         let p = BitParams::default();
         let found = bits::identify(dict, &ratios, p.error_correction_rate, p.valid_bit_id_threshold).unwrap();
         if k <= cap {
+            let rotation = reported_rotation(dict, id, rotation);
             prop_assert_eq!(found, Some(bits::Match { id, rotation: rotation as u8 }));
             let (dist, rot) = bits::distance_to_id(dict, &ratios, id, true, p.valid_bit_id_threshold).unwrap();
             prop_assert_eq!((dist as usize, rot as usize), (k, rotation));
