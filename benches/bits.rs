@@ -1,7 +1,8 @@
 //! `bits::identify_candidate` on the real candidates OpenCV's detector produces on 1920×1080
 //! fixtures (the quads recorded in tests/fixtures/golden/bits.json: accepted markers in the
-//! detector's order and rejected candidates), per candidate. OpenCV's cost for the same work is
-//! timed by tools/bench/bits.py.
+//! detector's order and rejected candidates); `bits::identify` scanning a whole dictionary; and
+//! the warp alone at 1024 × 1024. tools/bench/bits.py times OpenCV on the same inputs
+//! (`warpPerspective`, `Dictionary.identify`, and the per-candidate call sequence).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use seamark::PredefinedDictionary;
@@ -92,6 +93,36 @@ fn bench(c: &mut Criterion) {
                 })
             },
         );
+    }
+    group.finish();
+
+    // Dictionary search alone on a code that matches nothing (full scan), as tools/bench/bits.py
+    // times Dictionary.identify.
+    let mut group = c.benchmark_group("identify_full_scan");
+    for name in ["DICT_4X4_50", "DICT_6X6_250", "DICT_APRILTAG_36h10"] {
+        let dict = PredefinedDictionary::from_name(name).unwrap().get();
+        let n = dict.marker_size();
+        let mut z = 0x9E37_79B9_7F4A_7C15u64;
+        let code: Vec<f32> = (0..n * n)
+            .map(|_| {
+                z = z.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                (z >> 63) as f32
+            })
+            .collect();
+        let p = BitParams::default();
+        group.bench_function(format!("{name} ({} markers)", dict.len()), |b| {
+            b.iter(|| {
+                black_box(
+                    bits::identify(
+                        dict,
+                        &code,
+                        p.error_correction_rate,
+                        p.valid_bit_id_threshold,
+                    )
+                    .unwrap(),
+                )
+            })
+        });
     }
     group.finish();
 

@@ -430,8 +430,7 @@ pub(crate) fn warp_nearest_into(
     }
     let bh0 = dst_h.min(16);
     let bw0 = (1024 / bh0).min(dst_w);
-    const LANES: usize = 8;
-    let (sw, sh) = (src_w as u64, src_h as u64);
+    const LANES: usize = 16;
     for (y, row) in out.chunks_exact_mut(dst_w).enumerate() {
         let yf = y as f64;
         for (bx, block) in row.chunks_mut(bw0).enumerate() {
@@ -440,7 +439,8 @@ pub(crate) fn warp_nearest_into(
             let y0 = m[3] * xf + m[4] * yf + m[5];
             let w0 = m[6] * xf + m[7] * yf + m[8];
             for (chunk_index, chunk) in block.chunks_mut(LANES).enumerate() {
-                // Coordinates for LANES pixels at once (vectorisable), then the gathers.
+                // Coordinates for LANES pixels at once (vectorised; 16 measured fastest), then
+                // the gathers.
                 let base = chunk_index * LANES;
                 let mut sx = [0i32; LANES];
                 let mut sy = [0i32; LANES];
@@ -453,9 +453,9 @@ pub(crate) fn warp_nearest_into(
                 }
                 for ((px, &x), &y) in chunk.iter_mut().zip(&sx).zip(&sy) {
                     // (unsigned) comparisons, as remapNearest: negative coordinates fail too.
-                    let (x, y) = (x as i64 as u64, y as i64 as u64);
-                    *px = if x < sw && y < sh {
-                        src[(y * sw + x) as usize]
+                    let (x, y) = (x as u32 as usize, y as u32 as usize);
+                    *px = if x < src_w && y < src_h {
+                        src[y * src_w + x]
                     } else {
                         0
                     };

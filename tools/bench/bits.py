@@ -14,7 +14,11 @@ tests/fixtures/golden/bits.json (the same quads benches/bits.rs uses):
         output pixel (call overhead negligible): compare with benches/bits.rs
         `warp_perspective_nearest/1024`.
 
-Per-cell countNonZero and Dictionary.identify are left out: from Python they would cost one call
+  identify  Dictionary.identify(ratios, 0.6, 0.49) on a code that matches no marker (a full scan
+        of the dictionary; one binding call of ~1 us overhead): compare with benches/bits.rs
+        `identify_full_scan/<dictionary>` (same pseudo-random code).
+
+Per-cell countNonZero is left out: from Python they would cost one call
 per cell. Usage: /tmp/ocv/bin/python tools/bench/bits.py  (run next to the Rust bench, same load).
 """
 
@@ -76,5 +80,25 @@ def main():
               f"{warp * 1e3:.2f} ms, {warp / big / big * 1e9:.2f} ns per pixel")
 
 
+def no_match_code(n):
+    """The pseudo-random 0/1 code benches/bits.rs uses (an LCG), as float32 ratios."""
+    z, bits = 0x9E3779B97F4A7C15, []
+    for _ in range(n * n):
+        z = (z * 6364136223846793005 + 1) % 2**64
+        bits.append(float(z >> 63))
+    return np.array(bits, np.float32).reshape(n, n)
+
+
+def identify_scans():
+    for name in ("DICT_4X4_50", "DICT_6X6_250", "DICT_APRILTAG_36h10"):
+        d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+        code = no_match_code(d.markerSize)
+        found = d.identify(code, 0.6, 0.49)[0]
+        t = best_of(lambda: [d.identify(code, 0.6, 0.49) for _ in range(100)]) / 100
+        print(f"Dictionary.identify {name} ({d.bytesList.shape[0]} markers, "
+              f"{'match' if found else 'full scan'}): {t * 1e6:.2f} us")
+
+
 if __name__ == "__main__":
+    identify_scans()
     main()
