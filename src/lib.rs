@@ -11,6 +11,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bits;
 pub mod contours;
 pub mod dictionary;
 mod error;
@@ -22,6 +23,7 @@ pub mod polygon;
 pub mod pose;
 pub mod pyramid;
 pub mod refine;
+pub mod warp;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
