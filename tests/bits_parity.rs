@@ -15,7 +15,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 
 /// The oracle's counts; a golden with fewer cases fails here instead of passing vacuously.
-const MIN_CASES: usize = 4900;
+const MIN_CASES: usize = 3_500;
 const MIN_DETECTED: usize = 500;
 
 #[derive(Deserialize)]

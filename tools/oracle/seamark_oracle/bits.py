@@ -48,6 +48,9 @@ ERROR_CORRECTION_RATE = 0.6
 SIZE_DICTS = {4: "DICT_4X4_50", 5: "DICT_5X5_100", 6: "DICT_6X6_250", 7: "DICT_7X7_1000"}
 RANDOM_SEED = 0xB175_0000_0000_0000
 RANDOM_QUADS_PER_FIXTURE = 3
+# Rejected candidates of each fixture kept as cases (the first ones, in OpenCV's order): the
+# corpus size limit.
+MAX_REJECTED_PER_FIXTURE = 10
 RANDOM_QUADS_PER_RANDOM_IMAGE = 6
 RANDOM_IMAGE_STEP = 8
 KINDS = ["generic", "convex", "near_degenerate", "degenerate", "tiny", "off_image", "ties", "jitter"]
@@ -338,7 +341,7 @@ def export():
                     add_quad(key, "candidate", cand)
                     add_quad(key, "accepted", q)
                     real.append(cand.astype(np.float64).tolist())
-                for q in rejected:
+                for q in rejected[:MAX_REJECTED_PER_FIXTURE]:
                     add_quad(key, "rejected", q)
                     real.append(q.astype(np.float64).tolist())
             count = RANDOM_QUADS_PER_FIXTURE
@@ -357,10 +360,15 @@ def export():
         gray = grays[key]
         own = images[key]["dictionary"]
         own_size = dictionary(own).markerSize if own else None
-        # Candidates in the detector's order and random quads at every size; rejected candidates
-        # and accepted markers in output order (a cyclic shift of a candidate) at the image's own
-        # marker size only, to keep the golden small.
-        sizes = MARKER_SIZES if origin == "candidate" or origin.startswith("random") else [own_size]
+        # Random quads at every size, candidates in the detector's order at the image's own size
+        # and one other; rejected candidates and accepted markers in output order (a cyclic
+        # shift of a candidate) at the image's own marker size only, to keep the golden small.
+        if origin.startswith("random"):
+            sizes = MARKER_SIZES
+        elif origin == "candidate":
+            sizes = [own_size, 6 if own_size == 4 else 4]
+        else:
+            sizes = [own_size]
         for n in sizes:
             d = dictionary(images[key]["dictionaries"][str(n)])
             m, canonical, mean, std, level, ratios = extract(gray, q, n)

@@ -26,6 +26,16 @@ SMALL = 4096
 
 
 def encode(image, fmt, quality=92):
+    if fmt == "png":
+        # the smallest of zlib's strategies (deterministic; the pixels are the same either way)
+        best = None
+        for strategy in (cv2.IMWRITE_PNG_STRATEGY_DEFAULT, cv2.IMWRITE_PNG_STRATEGY_FILTERED,
+                         cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY, cv2.IMWRITE_PNG_STRATEGY_RLE):
+            ok, buf = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 9, cv2.IMWRITE_PNG_STRATEGY, strategy])
+            assert ok
+            if best is None or len(buf) < len(best):
+                best = buf
+        return best.tobytes()
     params = [cv2.IMWRITE_JPEG_QUALITY, quality] if fmt == "jpg" else []
     ok, buf = cv2.imencode("." + fmt, image, params)
     assert ok, fmt

@@ -147,8 +147,8 @@ def subpix_cases(grays):
             for i, p in enumerate(base)
         ]
         pts = base + perturbed
-        groups = [((k, k), (-1, -1), CRIT_DETECTOR) for k in range(1, 8)]
-        groups += [((2, 2), (-1, -1), CRIT_STRICT), ((5, 5), (-1, -1), CRIT_STRICT)]
+        groups = [((k, k), (-1, -1), CRIT_DETECTOR) for k in (1, 2, 3, 5, 7)]
+        groups += [((5, 5), (-1, -1), CRIT_STRICT)]
         groups += [((3, 3), (-1, -1), CRIT_ITER), ((4, 4), (-1, -1), CRIT_EPS)]
         groups += [((5, 5), (1, 1), CRIT_DETECTOR), ((3, 6), (-1, -1), CRIT_DETECTOR)]
         groups += [((12, 12), (-1, -1), CRIT_DETECTOR)]
