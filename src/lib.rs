@@ -11,11 +11,15 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod annotate;
+pub mod detection;
 pub mod dictionary;
 mod error;
 pub mod filestorage;
 pub mod params;
+pub mod y4m;
 
+pub use detection::{Detection, Marker};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
 pub use params::{CornerRefineMethod, DetectorParameters};
