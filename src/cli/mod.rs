@@ -6,6 +6,27 @@ use std::process::ExitCode;
 
 mod dictionaries;
 
+// The batch machinery of `seamark detect` (issue 6). Not called from a subcommand yet: the
+// `detect` command wires it in (see batch.rs), so dead-code warnings are silenced until then.
+#[allow(dead_code)]
+pub mod atomic;
+#[allow(dead_code)]
+pub mod batch;
+#[cfg(test)]
+mod batch_tests;
+#[allow(dead_code)]
+pub mod inputs;
+#[allow(dead_code)]
+pub mod output;
+#[allow(dead_code)]
+pub mod pipeline;
+#[allow(dead_code)]
+pub mod progress;
+#[allow(dead_code)]
+pub mod summary;
+#[cfg(test)]
+mod testutil;
+
 /// seamark: fiducial-marker detection for underwater robots (ArUco, AprilTag and inverted 3D
 /// binary markers), bit-for-bit with OpenCV 4.14.
 #[derive(Parser, Debug)]

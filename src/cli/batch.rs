@@ -1,0 +1,686 @@
+//! The batch driver behind `seamark detect`: inputs → ordered parallel work → records on stdout,
+//! annotated images, summary, progress, exit status. Detection itself is not here: the caller
+//! passes the per-item work as a closure.
+//!
+//! # Contract of [`run_batch`]
+//! ```text
+//! run_batch(paths, &options, |item: WorkItem| -> ItemResult { ... }) -> ExitCode
+//! ```
+//! 1. `paths` are expanded ([`inputs::expand`]); a missing path, an unreadable directory, `-`
+//!    twice, `-` while stdin is a terminal, `--every 0` or an annotation directory that cannot
+//!    be created is reported on stderr (`seamark: error: ...`) and the run ends with status 2
+//!    before any item is processed and before the closure is ever called.
+//! 2. Items are produced in input order: each still is one [`WorkItem`] carrying its path
+//!    ([`Payload::Still`]; the closure decodes it, in parallel); each kept frame of a y4m stream
+//!    is one item carrying its luma plane ([`Payload::Frame`]), frames `0, N, 2N, …` with
+//!    `--every N`. A stream that cannot be opened or has a bad header, a stream with no frames
+//!    and a truncated or corrupt frame each become one error record (frame number included
+//!    where known) without calling the closure; the rest of that stream is abandoned, the other
+//!    inputs go on.
+//! 3. The closure runs on a pool of `jobs` threads (rayon; see [`pipeline`]); it must be `Sync`
+//!    and may use rayon itself. It returns `Ok(ItemOutput)` (the record's content and, when
+//!    `item.annotate` is set, the RGB image to draw on) or `Err(message)` for a bad input
+//!    (unreadable, not an image, …). A panic in the closure is caught and becomes an error
+//!    record (`internal error: ...`); processing goes on.
+//! 4. The batch fills in `path`, `frame`, `time_s` and, when the closure leaves it at 0,
+//!    `elapsed_ms` (the closure's wall time). With `--annotate DIR` it draws the markers (and
+//!    the projected axes in [`MarkerRecord::axes`](super::output::MarkerRecord)) on the
+//!    returned canvas and writes `DIR/<stem>.png` (stills) or `DIR/<stem>_f<frame:06>.png`
+//!    (frames) atomically, in the worker thread. A failed annotation write adds a warning to
+//!    the record and makes the exit status 2.
+//! 5. Records are written to stdout strictly in input order (identical with any `--jobs`),
+//!    flushed one by one: JSON lines or CSV ([`output`]). Each error record also prints
+//!    `seamark: <path>[, frame k]: <message>` on stderr. At most `2·jobs` items are in memory.
+//! 6. At the end: `--summary` prints the table on stderr, `--summary-json FILE` writes the JSON
+//!    object atomically ([`summary`](super::summary)). If stdout is closed early (`| head`) the run stops
+//!    quietly.
+//! 7. Exit status 2 if any item failed or any output could not be written, else 0.
+//!
+//! # Wiring into `detect`
+//! ```ignore
+//! #[derive(clap::Args)]
+//! struct DetectArgs {
+//!     #[arg(long)] dict: String,
+//!     // ... method, params, camera ...
+//!     #[command(flatten)] batch: batch::BatchArgs,   // PATH..., --format, --jobs, --every,
+//! }                                                  // --annotate, --summary(-json), --quiet
+//! let options = args.batch.options(camera.is_some());   // pose columns in CSV with a camera
+//! let code = batch::run_batch(&args.batch.paths, &options, |item| {
+//!     let (gray, capture_time) = match &item.payload {
+//!         Payload::Still(path) => decode(path)?,            // Err(String) → error record
+//!         Payload::Frame(luma) => (luma.clone(), None),     // or move out of `item.payload`
+//!     };
+//!     let det = detector.detect(&gray).map_err(|e| e.to_string())?;
+//!     let mut d = Detected::from_detection(gray.width(), gray.height(), method, &det);
+//!     d.capture_time = capture_time;
+//!     // poses: d.markers[i].pose = Some(PoseRecord { .. }); .axes = Some(projected axes)
+//!     Ok(ItemOutput { detected: d, canvas: item.annotate.then(|| gray_to_rgb(&gray)) })
+//! });
+//! ```
+
+use super::atomic;
+use super::inputs::{self, Input, InputKind, Location};
+use super::output::{self, CsvWriter, Detected, Outcome, Record};
+use super::pipeline::{self, PipelineConfig};
+use super::progress::{self, Progress};
+use super::summary::Summary;
+use image::{GrayImage, RgbImage};
+use indicatif::ProgressDrawTarget;
+use seamark::annotate;
+use seamark::y4m::Y4mReader;
+use std::io::{self, BufReader, IsTerminal, Read, Write};
+use std::ops::ControlFlow;
+use std::panic::{self, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Format {
+    /// One JSON object per image or frame.
+    #[default]
+    Jsonl,
+    /// A header, then one row per detected marker.
+    Csv,
+}
+
+/// The batch flags of `seamark detect`, to `#[command(flatten)]` into its arguments.
+#[derive(clap::Args, Debug, Clone, PartialEq)]
+pub struct BatchArgs {
+    /// Images, directories (searched recursively, in sorted order, for png, jpg, jpeg, tif,
+    /// tiff, bmp, pgm, ppm, pnm and y4m files) and y4m video streams; `-` reads a y4m stream
+    /// from standard input (e.g. `ffmpeg -i dive.mp4 -f yuv4mpegpipe - | seamark detect ... -`).
+    #[arg(value_name = "PATH", required = true)]
+    pub paths: Vec<PathBuf>,
+
+    /// Output format: `jsonl`, one JSON object per image or frame; `csv`, a header then one row
+    /// per detected marker (with pose columns when a camera is given).
+    #[arg(long, value_enum, default_value_t = Format::Jsonl)]
+    pub format: Format,
+
+    /// Worker threads [default: all cores]. Output is identical for any value.
+    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub jobs: Option<u32>,
+
+    /// Process only every Nth frame of a video (frames 0, N, 2N, ...); all stills are processed.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: u64,
+
+    /// Write one annotated PNG per image (`<name>.png`) or per processed frame
+    /// (`<name>_f<frame>.png`) into DIR (created if needed): outlines, ids, pose axes.
+    #[arg(long, value_name = "DIR")]
+    pub annotate: Option<PathBuf>,
+
+    /// At the end, print a summary on stderr: inputs, items, failures, and per marker id the
+    /// number and percentage of processed images/frames in which it was detected.
+    #[arg(long)]
+    pub summary: bool,
+
+    /// Write the summary as one JSON object to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    pub summary_json: Option<PathBuf>,
+
+    /// No progress bar (it is also off when stderr is not a terminal). Errors are still printed.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+impl BatchArgs {
+    /// The options these flags select; `pose_columns` adds the CSV pose columns (set it when a
+    /// camera is given).
+    pub fn options(&self, pose_columns: bool) -> BatchOptions {
+        BatchOptions {
+            jobs: self.jobs.map_or(0, |j| j as usize),
+            every: self.every,
+            format: self.format,
+            pose_columns,
+            annotate: self.annotate.clone(),
+            summary: self.summary,
+            summary_json: self.summary_json.clone(),
+            quiet: self.quiet,
+            max_in_flight: None,
+        }
+    }
+}
+
+/// What [`run_batch`] does besides the per-item work.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchOptions {
+    /// Worker threads; 0 = all cores.
+    pub jobs: usize,
+    /// Keep video frames whose index is a multiple of this (≥ 1).
+    pub every: u64,
+    /// Output format.
+    pub format: Format,
+    /// CSV pose columns.
+    pub pose_columns: bool,
+    /// Directory for annotated images.
+    pub annotate: Option<PathBuf>,
+    /// Print the summary table on stderr.
+    pub summary: bool,
+    /// Write the summary JSON here.
+    pub summary_json: Option<PathBuf>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Items in memory at once; `None` = `2·jobs`.
+    pub max_in_flight: Option<usize>,
+}
+
+impl Default for BatchOptions {
+    fn default() -> Self {
+        BatchOptions {
+            jobs: 0,
+            every: 1,
+            format: Format::Jsonl,
+            pose_columns: false,
+            annotate: None,
+            summary: false,
+            summary_json: None,
+            quiet: false,
+            max_in_flight: None,
+        }
+    }
+}
+
+/// An item's pixels, or where to get them.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Payload {
+    /// A still image file, not yet decoded (the work decodes it).
+    Still(PathBuf),
+    /// A video frame's luma plane.
+    Frame(GrayImage),
+}
+
+/// One unit of work: a still image or one video frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkItem {
+    /// Index of the input (after expansion) this item comes from.
+    pub input: usize,
+    /// The input's path as shown in the output (`-` for stdin).
+    pub path: String,
+    /// Frame number (from 0) for video frames.
+    pub frame: Option<u64>,
+    /// Frame time in seconds, when the stream has a frame rate.
+    pub time_s: Option<f64>,
+    /// The pixels.
+    pub payload: Payload,
+    /// `--annotate` is on: return a canvas in [`ItemOutput::canvas`].
+    pub annotate: bool,
+}
+
+/// What the work returns for a processed item.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ItemOutput {
+    /// The record's content.
+    pub detected: Detected,
+    /// The image to draw the annotations on (the original image or the gray one as RGB), when
+    /// [`WorkItem::annotate`] is set.
+    pub canvas: Option<RgbImage>,
+}
+
+impl From<Detected> for ItemOutput {
+    fn from(detected: Detected) -> Self {
+        ItemOutput {
+            detected,
+            canvas: None,
+        }
+    }
+}
+
+/// The work's result: `Err` is a bad input, reported as an error record.
+pub type ItemResult = Result<ItemOutput, String>;
+
+/// Standard streams, replaceable in tests.
+pub struct BatchIo<'a> {
+    /// Records go here.
+    pub stdout: &'a mut dyn Write,
+    /// Messages, the summary table.
+    pub stderr: &'a mut dyn Write,
+    /// The stream read for `-`.
+    pub stdin: Option<Box<dyn Read + Send>>,
+    /// Where the progress bar is drawn; `None`: no bar.
+    pub progress: Option<ProgressDrawTarget>,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchReport {
+    /// 0 or 2.
+    pub exit_code: u8,
+    /// The counts (also when no summary was asked for).
+    pub summary: Summary,
+    /// Records written to stdout.
+    pub records: u64,
+}
+
+/// Runs the batch on the real standard streams: see the [module documentation](self).
+pub fn run_batch<F>(paths: &[PathBuf], options: &BatchOptions, work: F) -> ExitCode
+where
+    F: Fn(WorkItem) -> ItemResult + Sync,
+{
+    let stdout = io::stdout();
+    let stderr = io::stderr();
+    let mut out = stdout.lock();
+    let mut err = stderr.lock();
+    let reads_stdin = paths.iter().any(|p| p.as_os_str() == "-");
+    if reads_stdin && io::stdin().is_terminal() {
+        let _ = writeln!(
+            err,
+            "seamark: error: `-` reads a y4m stream from standard input, which is a terminal; \
+             pipe one in, e.g. `ffmpeg -i dive.mp4 -f yuv4mpegpipe - | seamark detect ... -`"
+        );
+        return ExitCode::from(2);
+    }
+    let show = progress::should_show(options.quiet, io::stderr().is_terminal());
+    let io = BatchIo {
+        stdout: &mut out,
+        stderr: &mut err,
+        stdin: Some(Box::new(io::stdin())),
+        progress: show.then(ProgressDrawTarget::stderr),
+    };
+    ExitCode::from(run_batch_io(paths, options, io, work).exit_code)
+}
+
+/// An item as the producer hands it to the workers.
+enum Prepared {
+    Work(WorkItem, Option<PathBuf>),
+    Failed(Record),
+}
+
+/// A finished item as the workers hand it to the writer.
+struct Finished {
+    record: Record,
+    /// An output (annotation) that could not be written.
+    output_error: Option<String>,
+}
+
+/// The y4m stream being read.
+struct Stream {
+    input: usize,
+    reader: Y4mReader<Box<dyn Read + Send>>,
+}
+
+/// Produces the items in input order, reading y4m streams as it goes.
+struct Items<'a> {
+    inputs: &'a [Input],
+    next_input: usize,
+    every: u64,
+    annotate_dir: Option<&'a Path>,
+    stdin: Option<Box<dyn Read + Send>>,
+    stream: Option<Stream>,
+}
+
+impl Items<'_> {
+    fn failed(
+        &self,
+        input: usize,
+        frame: Option<u64>,
+        time_s: Option<f64>,
+        msg: String,
+    ) -> Prepared {
+        Prepared::Failed(Record {
+            path: self.inputs[input].display.clone(),
+            frame,
+            time_s,
+            outcome: Outcome::Failed(msg),
+        })
+    }
+
+    fn annotate_path(&self, input: usize, frame: Option<u64>) -> Option<PathBuf> {
+        let stem = &self.inputs[input].annotate_stem;
+        self.annotate_dir.map(|d| match frame {
+            Some(k) => d.join(format!("{stem}_f{k:06}.png")),
+            None => d.join(format!("{stem}.png")),
+        })
+    }
+
+    /// The next item of the current stream, or `None` when it is finished.
+    fn next_frame(&mut self) -> Option<Prepared> {
+        let st = self.stream.as_mut()?;
+        let input = st.input;
+        // Skip to the next kept frame without keeping pixels.
+        while st.reader.next_index() % self.every != 0 {
+            let index = st.reader.next_index();
+            match st.reader.skip_frame() {
+                Ok(Some(_)) => {}
+                Ok(None) => {
+                    self.stream = None;
+                    return None;
+                }
+                Err(e) => {
+                    let t = st.reader.header().frame_time(index);
+                    self.stream = None;
+                    return Some(self.failed(input, Some(index), t, e.to_string()));
+                }
+            }
+        }
+        let index = st.reader.next_index();
+        match st.reader.read_frame() {
+            Ok(Some(f)) => {
+                let annotate = self.annotate_path(input, Some(f.index));
+                Some(Prepared::Work(
+                    WorkItem {
+                        input,
+                        path: self.inputs[input].display.clone(),
+                        frame: Some(f.index),
+                        time_s: f.time_s,
+                        payload: Payload::Frame(f.luma),
+                        annotate: annotate.is_some(),
+                    },
+                    annotate,
+                ))
+            }
+            Ok(None) => {
+                self.stream = None;
+                (index == 0)
+                    .then(|| self.failed(input, None, None, "y4m: the stream has no frames".into()))
+            }
+            Err(e) => {
+                let t = st.reader.header().frame_time(index);
+                self.stream = None;
+                Some(self.failed(input, Some(index), t, e.to_string()))
+            }
+        }
+    }
+}
+
+impl Iterator for Items<'_> {
+    type Item = Prepared;
+
+    fn next(&mut self) -> Option<Prepared> {
+        loop {
+            if self.stream.is_some() {
+                match self.next_frame() {
+                    Some(p) => return Some(p),
+                    None => continue,
+                }
+            }
+            let i = self.next_input;
+            let input = self.inputs.get(i)?;
+            self.next_input += 1;
+            match (input.kind, &input.location) {
+                (InputKind::Still, Location::File(p)) => {
+                    let annotate = self.annotate_path(i, None);
+                    return Some(Prepared::Work(
+                        WorkItem {
+                            input: i,
+                            path: input.display.clone(),
+                            frame: None,
+                            time_s: None,
+                            payload: Payload::Still(p.clone()),
+                            annotate: annotate.is_some(),
+                        },
+                        annotate,
+                    ));
+                }
+                (_, location) => {
+                    let source: Box<dyn Read + Send> = match location {
+                        Location::File(p) => match std::fs::File::open(p) {
+                            Ok(f) => Box::new(BufReader::with_capacity(1 << 20, f)),
+                            Err(e) => {
+                                return Some(self.failed(
+                                    i,
+                                    None,
+                                    None,
+                                    format!("cannot open: {e}"),
+                                ));
+                            }
+                        },
+                        Location::Stdin => match self.stdin.take() {
+                            Some(r) => Box::new(BufReader::with_capacity(1 << 20, r)),
+                            None => {
+                                return Some(self.failed(
+                                    i,
+                                    None,
+                                    None,
+                                    "standard input is not available".into(),
+                                ));
+                            }
+                        },
+                    };
+                    match Y4mReader::new(source) {
+                        Ok(reader) => self.stream = Some(Stream { input: i, reader }),
+                        Err(e) => return Some(self.failed(i, None, None, e.to_string())),
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The message of a caught panic.
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// Draws the record's markers (and axes) on `canvas` and writes it atomically as PNG.
+fn write_annotation(path: &Path, mut canvas: RgbImage, d: &Detected) -> Result<(), String> {
+    let style = annotate::MarkerStyle::default();
+    for m in &d.markers {
+        annotate::draw_marker(&mut canvas, &m.corners, Some(m.id), &style);
+    }
+    for m in &d.markers {
+        if let Some(axes) = &m.axes {
+            annotate::draw_axes(&mut canvas, axes, 3);
+        }
+    }
+    let mut png = Vec::new();
+    canvas
+        .write_to(&mut io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| format!("cannot encode {}: {e}", path.display()))?;
+    atomic::write_atomic_bytes(path, &png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Runs one item through the work (in a worker thread).
+fn process<F>(p: Prepared, work: &F) -> Finished
+where
+    F: Fn(WorkItem) -> ItemResult,
+{
+    let (item, annotate_path) = match p {
+        Prepared::Failed(record) => {
+            return Finished {
+                record,
+                output_error: None,
+            };
+        }
+        Prepared::Work(item, a) => (item, a),
+    };
+    let (path, frame, time_s) = (item.path.clone(), item.frame, item.time_s);
+    let start = Instant::now();
+    let result = panic::catch_unwind(AssertUnwindSafe(|| work(item)));
+    let elapsed_ms = start.elapsed().as_secs_f64() * 1000.0;
+    let mut output_error = None;
+    let outcome = match result {
+        Err(p) => Outcome::Failed(format!("internal error: {}", panic_message(p.as_ref()))),
+        Ok(Err(msg)) => Outcome::Failed(msg),
+        Ok(Ok(out)) => {
+            let mut d = out.detected;
+            if d.elapsed_ms == 0.0 {
+                d.elapsed_ms = elapsed_ms;
+            }
+            if let Some(target) = annotate_path {
+                let r = match out.canvas {
+                    Some(canvas) => write_annotation(&target, canvas, &d),
+                    None => Err(format!("no image to annotate for {}", target.display())),
+                };
+                if let Err(e) = r {
+                    d.warnings.push(e.clone());
+                    output_error = Some(e);
+                }
+            }
+            Outcome::Detected(d)
+        }
+    };
+    Finished {
+        record: Record {
+            path,
+            frame,
+            time_s,
+            outcome,
+        },
+        output_error,
+    }
+}
+
+/// [`run_batch`] with the standard streams given.
+pub fn run_batch_io<F>(
+    paths: &[PathBuf],
+    options: &BatchOptions,
+    io: BatchIo<'_>,
+    work: F,
+) -> BatchReport
+where
+    F: Fn(WorkItem) -> ItemResult + Sync,
+{
+    let started = Instant::now();
+    let BatchIo {
+        stdout,
+        stderr,
+        stdin,
+        progress,
+    } = io;
+    let progress_target = progress;
+    let fail_early = |stderr: &mut dyn Write, msg: String| {
+        let _ = writeln!(stderr, "seamark: error: {msg}");
+        BatchReport {
+            exit_code: 2,
+            summary: Summary::default(),
+            records: 0,
+        }
+    };
+    if options.every == 0 {
+        return fail_early(stderr, "--every must be at least 1".into());
+    }
+    let inputs = match inputs::expand(paths) {
+        Ok(i) => i,
+        Err(e) => return fail_early(stderr, e),
+    };
+    if let Some(dir) = &options.annotate
+        && let Err(e) = std::fs::create_dir_all(dir)
+    {
+        return fail_early(
+            stderr,
+            format!("cannot create annotation directory {}: {e}", dir.display()),
+        );
+    }
+
+    // The total is known when every input is a still; streams have no known length.
+    let total = inputs
+        .iter()
+        .all(|i| i.kind == InputKind::Still)
+        .then_some(inputs.len() as u64);
+    let progress = match progress_target {
+        Some(target) => Progress::with_target(total, target),
+        None => Progress::hidden(),
+    };
+    let csv = CsvWriter {
+        pose: options.pose_columns,
+    };
+    let mut summary = Summary::new(inputs.len());
+    let mut records = 0u64;
+    let mut output_failures = 0u64;
+    let mut fatal: Option<String> = None;
+    let mut header_result = Ok(());
+    if options.format == Format::Csv {
+        header_result = csv.write_header(stdout).and_then(|()| stdout.flush());
+    }
+    let write_result = |r: io::Result<()>, fatal: &mut Option<String>| -> ControlFlow<()> {
+        match r {
+            Ok(()) => ControlFlow::Continue(()),
+            // The reader went away (`| head`): stop quietly.
+            Err(e) if e.kind() == io::ErrorKind::BrokenPipe => ControlFlow::Break(()),
+            Err(e) => {
+                *fatal = Some(format!("cannot write the output: {e}"));
+                ControlFlow::Break(())
+            }
+        }
+    };
+
+    if write_result(header_result, &mut fatal).is_continue() {
+        let items = Items {
+            inputs: &inputs,
+            next_input: 0,
+            every: options.every,
+            annotate_dir: options.annotate.as_deref(),
+            stdin,
+            stream: None,
+        };
+        let mut config = PipelineConfig::with_jobs(options.jobs);
+        if let Some(m) = options.max_in_flight {
+            config.max_in_flight = m.max(1);
+        }
+        let emit = |f: Finished| -> ControlFlow<()> {
+            let Finished {
+                record,
+                output_error,
+            } = f;
+            if let Some(msg) = record.error() {
+                let line = format!("seamark: {}: {msg}", record.location());
+                progress.suspend(|| {
+                    let _ = writeln!(stderr, "{line}");
+                });
+            }
+            if let Some(msg) = output_error {
+                output_failures += 1;
+                let line = format!("seamark: {}: {msg}", record.location());
+                progress.suspend(|| {
+                    let _ = writeln!(stderr, "{line}");
+                });
+            }
+            let r = match options.format {
+                Format::Jsonl => output::write_jsonl(stdout, &record),
+                Format::Csv => csv.write_record(stdout, &record).map(|_| ()),
+            }
+            .and_then(|()| stdout.flush());
+            summary.add(&record);
+            progress.inc();
+            let flow = write_result(r, &mut fatal);
+            if flow.is_continue() {
+                records += 1;
+            }
+            flow
+        };
+        let work = &work;
+        if let Err(e) = pipeline::run_ordered(config, items, |p| process(p, work), emit) {
+            fatal = Some(e);
+        }
+    }
+    progress.finish();
+    summary.elapsed_s = started.elapsed().as_secs_f64();
+
+    let mut exit_code = 0u8;
+    if let Some(msg) = fatal {
+        let _ = writeln!(stderr, "seamark: error: {msg}");
+        exit_code = 2;
+    }
+    if options.summary {
+        let _ = summary.write_table(stderr);
+    }
+    if let Some(path) = &options.summary_json {
+        let text = summary.to_json().to_string() + "\n";
+        if let Err(e) = atomic::write_atomic_bytes(path, text.as_bytes()) {
+            let _ = writeln!(
+                stderr,
+                "seamark: error: cannot write {}: {e}",
+                path.display()
+            );
+            exit_code = 2;
+        }
+    }
+    if summary.failures > 0 || output_failures > 0 {
+        exit_code = 2;
+    }
+    BatchReport {
+        exit_code,
+        summary,
+        records,
+    }
+}
