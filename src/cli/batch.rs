@@ -260,9 +260,9 @@ where
     F: Fn(WorkItem) -> ItemResult + Sync,
 {
     let stdout = io::stdout();
-    let stderr = io::stderr();
     let mut out = stdout.lock();
-    let mut err = stderr.lock();
+    // Not locked for the whole run: the progress bar's ticker thread writes to stderr too.
+    let mut err = io::stderr();
     let reads_stdin = paths.iter().any(|p| p.as_os_str() == "-");
     if reads_stdin && io::stdin().is_terminal() {
         let _ = writeln!(

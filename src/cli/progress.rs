@@ -3,7 +3,8 @@
 //! `--quiet` is not given; otherwise every call is a no-op. Messages printed while the bar is
 //! visible go through [`Progress::suspend`] so they do not tear the bar.
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use std::fmt;
 use std::io::IsTerminal;
 use std::time::Duration;
 
@@ -38,16 +39,20 @@ impl Progress {
         let (bar, template) = match total {
             Some(n) => (
                 ProgressBar::with_draw_target(Some(n), target),
-                "{bar:40.cyan/blue} {pos}/{len} items  {per_sec}  ETA {eta}",
+                "{bar:40.cyan/blue} {pos}/{len}  {rate}  ETA {eta}",
             ),
             None => (
                 ProgressBar::with_draw_target(None, target),
-                "{spinner} {pos} items  {per_sec}  {elapsed}",
+                "{spinner} {pos} items  {rate}  {elapsed}",
             ),
         };
         // The templates are constants; should one be rejected, the default style is kept.
         if let Ok(style) = ProgressStyle::with_template(template) {
-            bar.set_style(style);
+            bar.set_style(
+                style.with_key("rate", |s: &ProgressState, w: &mut dyn fmt::Write| {
+                    let _ = write!(w, "{:.1} items/s", s.per_sec());
+                }),
+            );
         }
         bar.enable_steady_tick(Duration::from_millis(200));
         Progress { bar: Some(bar) }
