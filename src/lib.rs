@@ -12,14 +12,23 @@
 #![warn(missing_docs)]
 
 pub mod annotate;
+pub mod contours;
 pub mod detection;
 pub mod dictionary;
 mod error;
 pub mod filestorage;
+pub mod geometry;
+pub mod method;
 pub mod params;
+pub mod polygon;
+pub mod pose;
+pub mod pyramid;
+pub mod refine;
 pub mod y4m;
 
 pub use detection::{Detection, Marker};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
+pub use geometry::{Point, Point2f};
+pub use method::{Method, Select};
 pub use params::{CornerRefineMethod, DetectorParameters};

@@ -315,28 +315,28 @@ impl DetectorParameters {
     /// error messages.
     pub fn read_opencv_file(&mut self, text: &str, source: &str) -> Result<(), Error> {
         let root = filestorage::parse(text, source)?;
-        let mut map = root.as_map().ok_or_else(|| {
-            Error::Format(format!(
-                "{source}: expected a mapping of DetectorParameters fields"
-            ))
-        })?;
+        let ctx = filestorage::Ctx { file: source };
+        let mut map = root
+            .as_map()
+            .ok_or_else(|| ctx.err("", "expected a mapping of DetectorParameters fields"))?;
         // `writeDetectorParameters(fs, "name")` nests the fields in one named mapping.
-        if map.len() == 1 {
-            if let Some(inner) = map[0].1.as_map() {
+        if let [(_, inner)] = map {
+            if let Some(inner) = inner.as_map() {
                 map = inner;
             }
         }
         for (key, node) in map {
             let value = match node {
-                Node::Scalar(s) => s.clone(),
-                _ => {
-                    return Err(Error::Format(format!(
-                        "{source}: field `{key}`: expected a single value"
-                    )));
+                Node::Scalar { text, .. } => text.clone(),
+                other => {
+                    return Err(ctx.err(
+                        key,
+                        format!("expected a single value, found {}", other.kind()),
+                    ));
                 }
             };
             self.set(key, &value)
-                .map_err(|e| Error::Format(format!("{source}: {}", strip_prefix(&e))))?;
+                .map_err(|e| ctx.err(key, message(&e)))?;
         }
         Ok(())
     }
@@ -407,7 +407,7 @@ impl DetectorParameters {
     }
 }
 
-fn strip_prefix(e: &Error) -> String {
+fn message(e: &Error) -> String {
     match e {
         Error::InvalidArgument(m) | Error::Decode(m) | Error::Format(m) => m.clone(),
     }

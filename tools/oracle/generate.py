@@ -7,13 +7,16 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import corpus, detect, dictionaries, random_images
+from seamark_oracle import contours, corpus, detect, dictionaries, pose, random_images, refine
 
 STAGES = {
     "dictionaries": dictionaries.export,
     "corpus": corpus.export,
     "random_images": random_images.export,
     "detect": detect.export,
+    "pose": pose.export,
+    "refine": refine.export,
+    "contours": contours.export,
 }
 
 
