@@ -11,8 +11,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod annotate;
 pub mod bits;
 pub mod contours;
+pub mod detection;
 pub mod dictionary;
 mod error;
 pub mod filestorage;
@@ -24,7 +26,9 @@ pub mod pose;
 pub mod pyramid;
 pub mod refine;
 pub mod warp;
+pub mod y4m;
 
+pub use detection::{Detection, Marker};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
 pub use geometry::{Point, Point2f};
