@@ -11,8 +11,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod decode;
 pub mod dictionary;
 mod error;
+pub mod preprocess;
 
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;

@@ -7,12 +7,13 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import corpus, dictionaries, random_images
+from seamark_oracle import corpus, dictionaries, preprocess, random_images
 
 STAGES = {
     "dictionaries": dictionaries.export,
     "corpus": corpus.export,
     "random_images": random_images.export,
+    "preprocess": preprocess.export,
 }
 
 

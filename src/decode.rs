@@ -1,0 +1,317 @@
+//! Image bytes → the 8-bit gray image OpenCV 4.14 works on.
+//!
+//! The reference (tests/fixtures/README.md) is:
+//!
+//! * JPEG: `cv::imread(path, IMREAD_GRAYSCALE)`, i.e. libjpeg-turbo's luminance channel. Here the
+//!   luminance is decoded directly with `zune-jpeg` (pure Rust); its IDCT is not libjpeg-turbo's,
+//!   so a few pixels can differ by one or two levels (the README reports the measured agreement).
+//! * everything else (PNG, TIFF, BMP, PNM): `cv::cvtColor(cv::imread(path, IMREAD_COLOR),
+//!   COLOR_BGR2GRAY)`: 16-bit samples reduced to their high byte, alpha dropped, colour through
+//!   OpenCV's fixed-point BT.601 weights ([`preprocess::gray`](crate::preprocess::gray)). These
+//!   decoders are lossless, so the result is byte-identical to OpenCV's.
+//!
+//! EXIF is read with `kamadak-exif`. As `imread` does, the EXIF Orientation of JPEG and PNG files
+//! is applied (OpenCV's `ExifTransform`: flips, transpose and rotations); the orientation found
+//! is reported in [`Decoded::orientation`]. The parsed EXIF stays available in
+//! [`Decoded::exif`], with helpers for the capture time and focal lengths.
+
+use crate::Error;
+use crate::preprocess::gray::to_gray;
+use image::GrayImage;
+use std::fmt;
+
+/// Container formats [`decode`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// PNG (1–16 bit, gray, gray+alpha, RGB, RGBA, palette).
+    Png,
+    /// Baseline or progressive JPEG.
+    Jpeg,
+    /// TIFF.
+    Tiff,
+    /// Windows bitmap.
+    Bmp,
+    /// PBM / PGM / PPM / PAM.
+    Pnm,
+}
+
+impl Format {
+    /// The format's usual name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Png => "PNG",
+            Format::Jpeg => "JPEG",
+            Format::Tiff => "TIFF",
+            Format::Bmp => "BMP",
+            Format::Pnm => "PNM",
+        }
+    }
+}
+
+/// EXIF `DateTimeOriginal`: when the photograph was taken (camera local time; EXIF stores no
+/// zone unless `OffsetTimeOriginal` is set, which is reported when present).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CaptureTime {
+    /// Year, e.g. 2026.
+    pub year: u16,
+    /// Month 1–12.
+    pub month: u8,
+    /// Day 1–31.
+    pub day: u8,
+    /// Hour 0–23.
+    pub hour: u8,
+    /// Minute 0–59.
+    pub minute: u8,
+    /// Second 0–60.
+    pub second: u8,
+    /// UTC offset in minutes, from `OffsetTimeOriginal`, if present.
+    pub offset_minutes: Option<i16>,
+}
+
+impl fmt::Display for CaptureTime {
+    /// ISO 8601, e.g. `2026-06-14T09:31:27` (or `…+02:00` with an offset).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}",
+            self.year, self.month, self.day, self.hour, self.minute, self.second
+        )?;
+        if let Some(o) = self.offset_minutes {
+            let sign = if o < 0 { '-' } else { '+' };
+            let o = o.unsigned_abs();
+            write!(f, "{sign}{:02}:{:02}", o / 60, o % 60)?;
+        }
+        Ok(())
+    }
+}
+
+/// The result of [`decode`].
+pub struct Decoded {
+    /// The gray image OpenCV works on, EXIF orientation applied.
+    pub image: GrayImage,
+    /// The container format.
+    pub format: Format,
+    /// The EXIF Orientation (1–8) that was applied; 1 when there is none (or it was not applied:
+    /// TIFF, BMP, PNM, or [`DecodeParams::apply_orientation`] off).
+    pub orientation: u16,
+    /// Everything EXIF holds, as parsed by `kamadak-exif`, if the file has a readable EXIF block.
+    pub exif: Option<exif::Exif>,
+}
+
+impl fmt::Debug for Decoded {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Decoded")
+            .field("width", &self.image.width())
+            .field("height", &self.image.height())
+            .field("format", &self.format)
+            .field("orientation", &self.orientation)
+            .field("exif_fields", &self.exif.as_ref().map(|e| e.fields().len()))
+            .finish()
+    }
+}
+
+impl Decoded {
+    fn field(&self, tag: exif::Tag) -> Option<&exif::Field> {
+        self.exif.as_ref()?.get_field(tag, exif::In::PRIMARY)
+    }
+
+    fn ascii(&self, tag: exif::Tag) -> Option<&[u8]> {
+        match &self.field(tag)?.value {
+            exif::Value::Ascii(v) => v.first().map(|s| s.as_slice()),
+            _ => None,
+        }
+    }
+
+    /// EXIF `DateTimeOriginal` (with `OffsetTimeOriginal` when present), if present and valid.
+    pub fn capture_time(&self) -> Option<CaptureTime> {
+        let dt = exif::DateTime::from_ascii(self.ascii(exif::Tag::DateTimeOriginal)?).ok()?;
+        let offset_minutes = self.ascii(exif::Tag::OffsetTimeOriginal).and_then(|o| {
+            let mut d = exif::DateTime::from_ascii(b"2000:01:01 00:00:00").ok()?;
+            d.parse_offset(o).ok()?;
+            d.offset
+        });
+        Some(CaptureTime {
+            year: dt.year,
+            month: dt.month,
+            day: dt.day,
+            hour: dt.hour,
+            minute: dt.minute,
+            second: dt.second,
+            offset_minutes,
+        })
+    }
+
+    fn rational(&self, tag: exif::Tag) -> Option<f64> {
+        match &self.field(tag)?.value {
+            exif::Value::Rational(v) => v.first().map(|r| r.to_f64()),
+            exif::Value::Short(v) => v.first().map(|&s| f64::from(s)),
+            exif::Value::Long(v) => v.first().map(|&s| f64::from(s)),
+            _ => None,
+        }
+        .filter(|v| v.is_finite() && *v > 0.0)
+    }
+
+    /// EXIF `FocalLength` in millimetres, if present and positive.
+    pub fn focal_length_mm(&self) -> Option<f64> {
+        self.rational(exif::Tag::FocalLength)
+    }
+
+    /// EXIF `FocalLengthIn35mmFilm` in millimetres, if present and positive.
+    pub fn focal_length_35mm(&self) -> Option<f64> {
+        self.rational(exif::Tag::FocalLengthIn35mmFilm)
+    }
+}
+
+/// Options of [`decode_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DecodeParams {
+    /// Apply the EXIF Orientation as `imread` does (default `true`; `false` is
+    /// `IMREAD_IGNORE_ORIENTATION`).
+    pub apply_orientation: bool,
+}
+
+impl Default for DecodeParams {
+    fn default() -> Self {
+        DecodeParams {
+            apply_orientation: true,
+        }
+    }
+}
+
+/// Decodes `bytes` as OpenCV's `imread` would, to gray, EXIF orientation applied (see the module
+/// docs). Empty, truncated, corrupt or unsupported input gives [`Error::Decode`], never a panic.
+pub fn decode(bytes: &[u8]) -> Result<Decoded, Error> {
+    decode_with(bytes, &DecodeParams::default())
+}
+
+/// [`decode`] with options.
+pub fn decode_with(bytes: &[u8], params: &DecodeParams) -> Result<Decoded, Error> {
+    if bytes.is_empty() {
+        return Err(Error::Decode("empty input".into()));
+    }
+    let format = match image::guess_format(bytes) {
+        Ok(image::ImageFormat::Png) => Format::Png,
+        Ok(image::ImageFormat::Jpeg) => Format::Jpeg,
+        Ok(image::ImageFormat::Tiff) => Format::Tiff,
+        Ok(image::ImageFormat::Bmp) => Format::Bmp,
+        Ok(image::ImageFormat::Pnm) => Format::Pnm,
+        Ok(other) => {
+            return Err(Error::Decode(format!(
+                "unsupported image format {other:?} (supported: PNG, JPEG, TIFF, BMP, PNM)"
+            )));
+        }
+        Err(_) => {
+            return Err(Error::Decode(
+                "not an image (no PNG, JPEG, TIFF, BMP or PNM signature)".into(),
+            ));
+        }
+    };
+    // The decoders are not expected to panic; should one do so on hostile input, it is reported
+    // as a decoding error rather than taking the caller down.
+    let decoded = std::panic::catch_unwind(|| decode_pixels(bytes, format))
+        .map_err(|_| Error::Decode(format!("{} decoder failed", format.name())))??;
+    let exif = exif::Reader::new()
+        .read_from_container(&mut std::io::Cursor::new(bytes))
+        .ok();
+    let mut orientation = 1;
+    let mut image = decoded;
+    if params.apply_orientation && matches!(format, Format::Jpeg | Format::Png) {
+        if let Some(o) = exif.as_ref().and_then(exif_orientation) {
+            orientation = o;
+            image = apply_orientation(&image, o);
+        }
+    }
+    Ok(Decoded {
+        image,
+        format,
+        orientation,
+        exif,
+    })
+}
+
+fn exif_orientation(exif: &exif::Exif) -> Option<u16> {
+    let v = exif
+        .get_field(exif::Tag::Orientation, exif::In::PRIMARY)?
+        .value
+        .get_uint(0)?;
+    (1..=8).contains(&v).then_some(v as u16)
+}
+
+fn decode_pixels(bytes: &[u8], format: Format) -> Result<GrayImage, Error> {
+    match format {
+        Format::Jpeg => decode_jpeg_luma(bytes),
+        other => {
+            let f = match other {
+                Format::Png => image::ImageFormat::Png,
+                Format::Tiff => image::ImageFormat::Tiff,
+                Format::Bmp => image::ImageFormat::Bmp,
+                _ => image::ImageFormat::Pnm,
+            };
+            let img = image::load_from_memory_with_format(bytes, f)
+                .map_err(|e| Error::Decode(format!("{}: {e}", other.name())))?;
+            Ok(to_gray(&img))
+        }
+    }
+}
+
+/// The JPEG's luminance, decoded directly (no colour conversion), as libjpeg does for
+/// `JCS_GRAYSCALE` output.
+fn decode_jpeg_luma(bytes: &[u8]) -> Result<GrayImage, Error> {
+    use zune_jpeg::zune_core::bytestream::ZCursor;
+    use zune_jpeg::zune_core::colorspace::ColorSpace;
+    use zune_jpeg::zune_core::options::DecoderOptions;
+    let options = DecoderOptions::default()
+        .jpeg_set_out_colorspace(ColorSpace::Luma)
+        .set_strict_mode(false);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+    let pixels = dec
+        .decode()
+        .map_err(|e| Error::Decode(format!("JPEG: {e:?}")))?;
+    let info = dec
+        .info()
+        .ok_or_else(|| Error::Decode("JPEG: no image information".into()))?;
+    let (w, h) = (u32::from(info.width), u32::from(info.height));
+    if dec.output_colorspace() != Some(ColorSpace::Luma) {
+        return Err(Error::Decode(format!(
+            "JPEG: colour space {:?} cannot be decoded to luminance",
+            dec.output_colorspace()
+        )));
+    }
+    GrayImage::from_raw(w, h, pixels)
+        .ok_or_else(|| Error::Decode(format!("JPEG: decoder returned a wrong size for {w}x{h}")))
+}
+
+/// Applies an EXIF orientation (1–8) the way OpenCV's `ExifTransform` (imgcodecs/src/loadsave.cpp)
+/// does: 2 flip left–right, 3 rotate 180°, 4 flip top–bottom, 5 transpose, 6 rotate 90° clockwise,
+/// 7 transverse (transpose + rotate 180°), 8 rotate 90° counter-clockwise. Other values leave the
+/// image unchanged.
+pub fn apply_orientation(image: &GrayImage, orientation: u16) -> GrayImage {
+    let (w, h) = (image.width(), image.height());
+    let src = image.as_raw();
+    let (wu, hu) = (w as usize, h as usize);
+    let at = |x: usize, y: usize| src[y * wu + x];
+    match orientation {
+        2 => GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([at(wu - 1 - x as usize, y as usize)])
+        }),
+        3 => GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([at(wu - 1 - x as usize, hu - 1 - y as usize)])
+        }),
+        4 => GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([at(x as usize, hu - 1 - y as usize)])
+        }),
+        // Output is h × w; output (x, y) comes from the transposed source (y, x) …
+        5 => GrayImage::from_fn(h, w, |x, y| image::Luma([at(y as usize, x as usize)])),
+        // … then flipped left–right (6), both ways (7), or top–bottom (8).
+        6 => GrayImage::from_fn(h, w, |x, y| {
+            image::Luma([at(y as usize, hu - 1 - x as usize)])
+        }),
+        7 => GrayImage::from_fn(h, w, |x, y| {
+            image::Luma([at(wu - 1 - y as usize, hu - 1 - x as usize)])
+        }),
+        8 => GrayImage::from_fn(h, w, |x, y| {
+            image::Luma([at(wu - 1 - y as usize, x as usize)])
+        }),
+        _ => image.clone(),
+    }
+}

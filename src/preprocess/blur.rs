@@ -1,0 +1,392 @@
+//! Normalised box filter (`cv::blur`), and the box mean `cv::adaptiveThreshold` uses.
+//!
+//! OpenCV 4.14 runs its own separable box filter for these calls (imgproc/src/box_filter.simd.hpp):
+//! the IPP HAL (`ipp_hal_boxFilter`) declines them because `blur` passes the anchor as (−1, −1),
+//! which its anchor check does not accept. The filter sums each row over the kernel width, keeps
+//! running column sums over the kernel height, and turns the window sum `s` of area `d = kw·kh`
+//! into a pixel in one of three ways, which this module reproduces:
+//!
+//! * `d ≤ 256` (16-bit sums): `((s + dd) · ds) >> 23`, with `ds ≈ 2^23 / d` and `dd ≈ d / 2`
+//!   chosen as in `ColumnSum<ushort, uchar>`;
+//! * `256 < d ≤ 2^23` (32-bit sums): the first `⌊W/8⌋·8` pixels of each row go through OpenCV's
+//!   SIMD code, `round_half_even(f32(s) · f32(1/d))`, the remaining `W mod 8` through its scalar
+//!   tail, `round_half_even(s · (1/d))` in double (the two differ when `s/d` is within float
+//!   rounding of a half — measured with OpenCV, not just read);
+//! * `d > 2^23` (double sums): `round_half_even(s · (1/d))` in double everywhere.
+
+use super::{Border, border_interpolate};
+use crate::Error;
+use image::GrayImage;
+
+/// Largest kernel side accepted (keeps the padded rows and sums of a call bounded).
+pub const MAX_KERNEL_SIDE: u32 = 1 << 16;
+
+/// Parameters of [`box_blur`]: the kernel size, OpenCV's `Size(width, height)`. `cv::blur` has no
+/// default; 3×3 is the seed paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BlurParams {
+    /// Kernel width in pixels (≥ 1).
+    pub kernel_width: u32,
+    /// Kernel height in pixels (≥ 1).
+    pub kernel_height: u32,
+}
+
+impl Default for BlurParams {
+    fn default() -> Self {
+        BlurParams {
+            kernel_width: 3,
+            kernel_height: 3,
+        }
+    }
+}
+
+impl BlurParams {
+    /// A square `n × n` kernel.
+    pub fn square(n: u32) -> Self {
+        BlurParams {
+            kernel_width: n,
+            kernel_height: n,
+        }
+    }
+}
+
+/// Normalised box filter with OpenCV's default border, as `cv::blur(src, dst, Size(kw, kh))`
+/// (anchor at the kernel centre `(kw/2, kh/2)`, `BORDER_REFLECT_101`): each pixel becomes the
+/// mean of the `kw × kh` window, rounded exactly as OpenCV 4.14 rounds it (see the module docs).
+/// Kernels larger than the image are fine (the border reflects repeatedly, as in OpenCV).
+pub fn box_blur(image: &GrayImage, params: &BlurParams) -> Result<GrayImage, Error> {
+    let (kw, kh) = (params.kernel_width, params.kernel_height);
+    for (name, k) in [("width", kw), ("height", kh)] {
+        if k == 0 || k > MAX_KERNEL_SIDE {
+            return Err(Error::InvalidArgument(format!(
+                "blur kernel {name} {k} must be in 1..={MAX_KERNEL_SIDE}"
+            )));
+        }
+    }
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let mut out = vec![0u8; w * h];
+    if w > 0 && h > 0 {
+        box_filter_rows(
+            image,
+            kw as usize,
+            kh as usize,
+            Border::Reflect101,
+            |y, row| out[y * w..(y + 1) * w].copy_from_slice(row),
+        );
+    }
+    Ok(super::image_from_vec(image.width(), image.height(), out))
+}
+
+/// An accumulator type for window sums; wrapping arithmetic as in OpenCV's 16-bit sums (the true
+/// sums always fit, so wrapping partial results are harmless).
+trait Acc: Copy + Default {
+    fn from_u8(v: u8) -> Self;
+    fn wadd(self, o: Self) -> Self;
+    fn wsub(self, o: Self) -> Self;
+}
+
+macro_rules! impl_acc {
+    ($t:ty) => {
+        impl Acc for $t {
+            #[inline(always)]
+            fn from_u8(v: u8) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn wadd(self, o: Self) -> Self {
+                self.wrapping_add(o)
+            }
+            #[inline(always)]
+            fn wsub(self, o: Self) -> Self {
+                self.wrapping_sub(o)
+            }
+        }
+    };
+}
+impl_acc!(u16);
+impl_acc!(u32);
+impl_acc!(u64);
+
+/// Horizontal window sums of one padded row (`padded.len() == out.len() + kw - 1`).
+fn row_sums<A: Acc>(padded: &[u8], kw: usize, out: &mut [A]) {
+    let w = out.len();
+    if kw <= 8 {
+        // Whole-row vector adds: kw passes, each auto-vectorised.
+        for (o, &p) in out.iter_mut().zip(&padded[..w]) {
+            *o = A::from_u8(p);
+        }
+        for i in 1..kw {
+            for (o, &p) in out.iter_mut().zip(&padded[i..i + w]) {
+                *o = o.wadd(A::from_u8(p));
+            }
+        }
+    } else {
+        let mut s = A::default();
+        for &p in &padded[..kw] {
+            s = s.wadd(A::from_u8(p));
+        }
+        out[0] = s;
+        for x in 1..w {
+            s = s
+                .wadd(A::from_u8(padded[x + kw - 1]))
+                .wsub(A::from_u8(padded[x - 1]));
+            out[x] = s;
+        }
+    }
+}
+
+/// Pads row `y` of `src` horizontally for a kernel of width `kw` with anchor `kw / 2`.
+struct RowPadder<'a> {
+    src: &'a [u8],
+    w: usize,
+    left: Vec<usize>,
+    right: Vec<usize>,
+    buf: Vec<u8>,
+}
+
+impl<'a> RowPadder<'a> {
+    fn new(src: &'a [u8], w: usize, kw: usize, border: Border) -> Self {
+        let ax = kw / 2;
+        let left = (0..ax)
+            .map(|i| border_interpolate(i as i64 - ax as i64, w as i64, border))
+            .collect();
+        let right = (0..kw - 1 - ax)
+            .map(|i| border_interpolate((w + i) as i64, w as i64, border))
+            .collect();
+        RowPadder {
+            src,
+            w,
+            left,
+            right,
+            buf: vec![0u8; w + kw - 1],
+        }
+    }
+
+    fn pad(&mut self, y: usize) -> &[u8] {
+        let row = &self.src[y * self.w..(y + 1) * self.w];
+        let nl = self.left.len();
+        for (b, &i) in self.buf[..nl].iter_mut().zip(&self.left) {
+            *b = row[i];
+        }
+        self.buf[nl..nl + self.w].copy_from_slice(row);
+        for (b, &i) in self.buf[nl + self.w..].iter_mut().zip(&self.right) {
+            *b = row[i];
+        }
+        &self.buf
+    }
+}
+
+/// How a window sum becomes a pixel.
+#[derive(Clone, Copy)]
+enum Scale {
+    /// 1×1 kernel: the sum is the pixel.
+    Identity,
+    /// `((s + dd) · ds) >> 23`, `ColumnSum<ushort, uchar>`.
+    Fixed { dd: u32, ds: u32 },
+    /// float for `x < vec_end`, double after, `ColumnSum<int, uchar>`.
+    Float { f: f32, d: f64, vec_end: usize },
+    /// double everywhere, `ColumnSum<double, uchar>`.
+    Double { d: f64 },
+}
+
+/// OpenCV's `divScale`/`divDelta` for a 16-bit-sum box filter of area `d` (≥ 2).
+fn fixed_point(d: usize) -> (u32, u32) {
+    const SHIFT: u32 = 23;
+    let scale = 1.0 / d as f64;
+    let d = (1.0 / scale).round_ties_even() as u32;
+    let mut scalef = f64::from(1u32 << SHIFT) / f64::from(d);
+    let mut ds = scalef.floor() as u32;
+    scalef -= f64::from(ds);
+    let mut dd = d / 2;
+    if scalef < 0.5 {
+        dd += 1;
+    } else {
+        ds += 1;
+    }
+    (dd, ds)
+}
+
+/// Runs OpenCV's box filter (normalised, anchor at the centre) over `src` and hands each output
+/// row to `emit`. `kw`, `kh` ≥ 1, `src` non-empty.
+pub(crate) fn box_filter_rows(
+    src: &GrayImage,
+    kw: usize,
+    kh: usize,
+    border: Border,
+    emit: impl FnMut(usize, &[u8]),
+) {
+    let w = src.width() as usize;
+    let area = kw as u64 * kh as u64;
+    if area == 1 {
+        run::<u16>(src, kw, kh, border, Scale::Identity, emit);
+    } else if area <= 256 {
+        let (dd, ds) = fixed_point(area as usize);
+        run::<u16>(src, kw, kh, border, Scale::Fixed { dd, ds }, emit);
+    } else if area <= 1 << 23 {
+        let d = 1.0 / area as f64;
+        let scale = Scale::Float {
+            f: d as f32,
+            d,
+            vec_end: w / 8 * 8,
+        };
+        run::<u32>(src, kw, kh, border, scale, emit);
+    } else {
+        let scale = Scale::Double {
+            d: 1.0 / area as f64,
+        };
+        run::<u64>(src, kw, kh, border, scale, emit);
+    }
+}
+
+trait ToSum: Acc {
+    fn to_u32(self) -> u32;
+    fn to_f64(self) -> f64;
+}
+impl ToSum for u16 {
+    #[inline(always)]
+    fn to_u32(self) -> u32 {
+        u32::from(self)
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+impl ToSum for u32 {
+    #[inline(always)]
+    fn to_u32(self) -> u32 {
+        self
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+impl ToSum for u64 {
+    #[inline(always)]
+    fn to_u32(self) -> u32 {
+        self as u32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+/// One output row: `s = acc + new`, pixel from `s`, `acc = s − old`.
+#[inline(always)]
+fn combine<A: ToSum>(acc: &mut [A], new: &[A], old: &[A], out: &mut [u8], scale: Scale) {
+    let n = out.len();
+    let (acc, new, old) = (&mut acc[..n], &new[..n], &old[..n]);
+    match scale {
+        Scale::Identity => {
+            for i in 0..n {
+                let s = acc[i].wadd(new[i]);
+                out[i] = s.to_u32().min(255) as u8;
+                acc[i] = s.wsub(old[i]);
+            }
+        }
+        Scale::Fixed { dd, ds } => {
+            for i in 0..n {
+                let s = acc[i].wadd(new[i]);
+                out[i] = (((s.to_u32() + dd) * ds) >> 23).min(255) as u8;
+                acc[i] = s.wsub(old[i]);
+            }
+        }
+        Scale::Float { f, d, vec_end } => {
+            let v = vec_end.min(n);
+            for i in 0..v {
+                let s = acc[i].wadd(new[i]);
+                out[i] = super::saturate_u8_f32(s.to_u32() as f32 * f);
+                acc[i] = s.wsub(old[i]);
+            }
+            for i in v..n {
+                let s = acc[i].wadd(new[i]);
+                out[i] = super::saturate_u8_f64(s.to_f64() * d);
+                acc[i] = s.wsub(old[i]);
+            }
+        }
+        Scale::Double { d } => {
+            for i in 0..n {
+                let s = acc[i].wadd(new[i]);
+                out[i] = super::saturate_u8_f64(s.to_f64() * d);
+                acc[i] = s.wsub(old[i]);
+            }
+        }
+    }
+}
+
+fn run<A: ToSum>(
+    src: &GrayImage,
+    kw: usize,
+    kh: usize,
+    border: Border,
+    scale: Scale,
+    mut emit: impl FnMut(usize, &[u8]),
+) {
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    let ay = kh / 2;
+    let mut padder = RowPadder::new(src.as_raw(), w, kw, border);
+    let src_row = |k: usize| border_interpolate(k as i64 - ay as i64, h as i64, border);
+    // Row sums either for every source row (kernel taller than the image: rows repeat) or in a
+    // ring of the last kh virtual rows.
+    let table = kh > h;
+    let slots = if table { h } else { kh };
+    let mut store = vec![A::default(); slots * w];
+    if table {
+        for y in 0..h {
+            row_sums(padder.pad(y), kw, &mut store[y * w..(y + 1) * w]);
+        }
+    }
+    let slot = |k: usize| if table { src_row(k) } else { k % kh };
+    let mut acc = vec![A::default(); w];
+    for k in 0..kh - 1 {
+        let sl = slot(k);
+        if !table {
+            row_sums(padder.pad(src_row(k)), kw, &mut store[sl * w..(sl + 1) * w]);
+        }
+        for (a, &v) in acc.iter_mut().zip(&store[sl * w..(sl + 1) * w]) {
+            *a = a.wadd(v);
+        }
+    }
+    let mut out = vec![0u8; w];
+    for y in 0..h {
+        let k_new = y + kh - 1;
+        let sn = slot(k_new);
+        if !table {
+            row_sums(
+                padder.pad(src_row(k_new)),
+                kw,
+                &mut store[sn * w..(sn + 1) * w],
+            );
+        }
+        let so = slot(y);
+        let new = &store[sn * w..(sn + 1) * w];
+        let old = &store[so * w..(so + 1) * w];
+        combine(&mut acc, new, old, &mut out, scale);
+        emit(y, &out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_point_constants() {
+        // 3×3: ds = round(2^23 / 9) = 932068, dd = 4.
+        assert_eq!(fixed_point(9), (4, 932068));
+        // exact power of two: no rounding of ds, dd one above d/2.
+        assert_eq!(fixed_point(256), (129, 32768));
+    }
+
+    #[test]
+    fn rejects_zero_kernel() {
+        let img = GrayImage::new(4, 4);
+        let p = BlurParams {
+            kernel_width: 0,
+            kernel_height: 3,
+        };
+        assert!(matches!(box_blur(&img, &p), Err(Error::InvalidArgument(_))));
+    }
+}

@@ -1,0 +1,240 @@
+//! Contrast-limited adaptive histogram equalisation (`cv::CLAHE`).
+
+use super::{Border, border_interpolate};
+use crate::Error;
+use image::GrayImage;
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+
+/// Largest number of tiles (`tiles_x · tiles_y`) accepted; bounds the look-up tables (256 bytes
+/// per tile).
+pub const MAX_TILES: u64 = 1 << 16;
+
+/// Parameters of [`clahe`], with `cv::createCLAHE`'s defaults (clip limit 40, 8×8 tiles).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClaheParams {
+    /// Contrast limit relative to a flat histogram (≥ 0; 0 disables clipping, i.e. plain tiled
+    /// histogram equalisation).
+    pub clip_limit: f64,
+    /// Number of tile columns (OpenCV's `tileGridSize.width`), ≥ 1.
+    pub tiles_x: u32,
+    /// Number of tile rows (OpenCV's `tileGridSize.height`), ≥ 1.
+    pub tiles_y: u32,
+}
+
+impl Default for ClaheParams {
+    fn default() -> Self {
+        ClaheParams {
+            clip_limit: 40.0,
+            tiles_x: 8,
+            tiles_y: 8,
+        }
+    }
+}
+
+/// `static_cast<int>(double)` as x86-64 executes it (`cvttsd2si`): truncation, and the
+/// "integer indefinite" value `i32::MIN` for NaN or anything out of range.
+fn x86_double_to_int(v: f64) -> i32 {
+    if v.is_nan() || v >= 2_147_483_648.0 || v <= -2_147_483_649.0 {
+        i32::MIN
+    } else {
+        v as i32
+    }
+}
+
+/// OpenCV's integer clip limit for a tile of `tile_area` pixels (`CLAHE_Impl::apply`).
+fn integer_clip_limit(clip_limit: f64, tile_area: usize) -> i32 {
+    if clip_limit > 0.0 {
+        x86_double_to_int(clip_limit * tile_area as f64 / 256.0).max(1)
+    } else {
+        0
+    }
+}
+
+/// The equalisation table of one tile (`CLAHE_CalcLut_Body<uchar>`): clip the histogram at
+/// `clip`, hand the clipped count back evenly (`clipped / 256` to every bin, the remainder one by
+/// one every `max(256 / residual, 1)` bins from bin 0), then `lut[i] = round(cdf(i) · lut_scale)`
+/// in float.
+fn tile_lut(hist: &mut [u32; 256], clip: i32, lut_scale: f32, lut: &mut [u8]) {
+    if clip > 0 {
+        let clip = clip as u32;
+        let mut clipped = 0u32;
+        for h in hist.iter_mut() {
+            if *h > clip {
+                clipped += *h - clip;
+                *h = clip;
+            }
+        }
+        let batch = clipped / 256;
+        let mut residual = clipped - batch * 256;
+        for h in hist.iter_mut() {
+            *h += batch;
+        }
+        if residual != 0 {
+            let step = (256 / residual as usize).max(1);
+            let mut i = 0;
+            while i < 256 && residual > 0 {
+                hist[i] += 1;
+                i += step;
+                residual -= 1;
+            }
+        }
+    }
+    let mut sum = 0u32;
+    for (h, l) in hist.iter().zip(lut.iter_mut()) {
+        sum += h;
+        *l = super::saturate_u8_f32(sum as i32 as f32 * lut_scale);
+    }
+}
+
+/// CLAHE exactly as `cv::createCLAHE(clip_limit, Size(tiles_x, tiles_y))->apply(src, dst)` on an
+/// 8-bit image (imgproc/src/clahe.cpp, CPU path):
+///
+/// * if the size is not a multiple of the grid, the image used for the histograms is padded with
+///   `BORDER_REFLECT_101` by `tiles_y − h mod tiles_y` rows at the bottom and
+///   `tiles_x − w mod tiles_x` columns on the right (OpenCV pads both, even when one of them
+///   divides — by a whole extra tile then), which also covers images smaller than the grid;
+/// * per tile, a clipped histogram gives a table (see `tile_lut`) with the integer clip limit
+///   `max(int(clip · tile_area / 256), 1)` (x86 conversion semantics);
+/// * each pixel is the bilinear blend of the four neighbouring tiles' tables, computed in float in
+///   OpenCV's operation order, `((l11·xa1 + l12·xa)·ya1 + (l21·xa1 + l22·xa)·ya)`, rounded half to
+///   even.
+///
+/// With the `parallel` feature the tiles and rows are spread over rayon's threads (OpenCV uses
+/// `parallel_for_` for both); the result does not depend on it.
+pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error> {
+    let (tx, ty) = (params.tiles_x, params.tiles_y);
+    if params.clip_limit.is_nan() || params.clip_limit < 0.0 || params.clip_limit.is_infinite() {
+        return Err(Error::InvalidArgument(format!(
+            "CLAHE clip limit {} must be a finite number ≥ 0",
+            params.clip_limit
+        )));
+    }
+    if tx == 0 || ty == 0 || u64::from(tx) * u64::from(ty) > MAX_TILES {
+        return Err(Error::InvalidArgument(format!(
+            "CLAHE tile grid {tx}x{ty} must have at least 1 tile each way and at most {MAX_TILES} tiles"
+        )));
+    }
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    if w == 0 || h == 0 {
+        return Ok(image.clone());
+    }
+    let (tx, ty) = (tx as usize, ty as usize);
+    let src = image.as_raw();
+
+    // The image the histograms are taken from.
+    let padded;
+    let (lut_src, lw): (&[u8], usize) = if w % tx == 0 && h % ty == 0 {
+        (src, w)
+    } else {
+        let pw = w + tx - w % tx;
+        let ph = h + ty - h % ty;
+        let cols: Vec<usize> = (0..pw)
+            .map(|x| border_interpolate(x as i64, w as i64, Border::Reflect101))
+            .collect();
+        let mut p = Vec::with_capacity(pw * ph);
+        for y in 0..ph {
+            let row = &src[border_interpolate(y as i64, h as i64, Border::Reflect101) * w..][..w];
+            p.extend(cols.iter().map(|&c| row[c]));
+        }
+        padded = p;
+        (&padded[..], pw)
+    };
+    let lh = lut_src.len() / lw;
+    let (tw, th) = (lw / tx, lh / ty);
+    let tile_area = tw * th;
+    let lut_scale = 255.0f32 / tile_area as f32;
+    let clip = integer_clip_limit(params.clip_limit, tile_area);
+
+    let mut luts = vec![0u8; tx * ty * 256];
+    let make_lut = |k: usize, lut: &mut [u8]| {
+        let (tyi, txi) = (k / tx, k % tx);
+        let mut hist = [0u32; 256];
+        for y in tyi * th..(tyi + 1) * th {
+            let row = &lut_src[y * lw + txi * tw..][..tw];
+            for &v in row {
+                hist[usize::from(v)] += 1;
+            }
+        }
+        tile_lut(&mut hist, clip, lut_scale, lut);
+    };
+    #[cfg(feature = "parallel")]
+    luts.par_chunks_mut(256)
+        .enumerate()
+        .for_each(|(k, l)| make_lut(k, l));
+    #[cfg(not(feature = "parallel"))]
+    luts.chunks_mut(256)
+        .enumerate()
+        .for_each(|(k, l)| make_lut(k, l));
+
+    // Per-column interpolation data (CLAHE_Interpolation_Body's constructor).
+    let inv_tw = 1.0f32 / tw as f32;
+    let mut ind1 = Vec::with_capacity(w);
+    let mut ind2 = Vec::with_capacity(w);
+    let mut xa = Vec::with_capacity(w);
+    let mut xa1 = Vec::with_capacity(w);
+    for x in 0..w {
+        let txf = x as f32 * inv_tw - 0.5f32;
+        let t1 = txf.floor() as i64;
+        let a = txf - t1 as f32;
+        xa.push(a);
+        xa1.push(1.0f32 - a);
+        ind1.push(t1.max(0) as usize * 256);
+        ind2.push((t1 + 1).min(tx as i64 - 1) as usize * 256);
+    }
+    let inv_th = 1.0f32 / th as f32;
+    let interpolate_row = |y: usize, out: &mut [u8]| {
+        let tyf = y as f32 * inv_th - 0.5f32;
+        let t1 = tyf.floor() as i64;
+        let ya = tyf - t1 as f32;
+        let ya1 = 1.0f32 - ya;
+        let p1 = &luts[t1.max(0) as usize * tx * 256..][..tx * 256];
+        let p2 = &luts[(t1 + 1).min(ty as i64 - 1) as usize * tx * 256..][..tx * 256];
+        let row = &src[y * w..(y + 1) * w];
+        for x in 0..w {
+            let v = usize::from(row[x]);
+            let (i1, i2) = (ind1[x] + v, ind2[x] + v);
+            let (a, a1) = (xa[x], xa1[x]);
+            let res = (f32::from(p1[i1]) * a1 + f32::from(p1[i2]) * a) * ya1
+                + (f32::from(p2[i1]) * a1 + f32::from(p2[i2]) * a) * ya;
+            out[x] = super::saturate_u8_f32(res);
+        }
+    };
+    let mut out = vec![0u8; w * h];
+    #[cfg(feature = "parallel")]
+    out.par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(y, o)| interpolate_row(y, o));
+    #[cfg(not(feature = "parallel"))]
+    out.chunks_mut(w)
+        .enumerate()
+        .for_each(|(y, o)| interpolate_row(y, o));
+    Ok(super::image_from_vec(image.width(), image.height(), out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clip_limit_conversion_matches_x86() {
+        assert_eq!(integer_clip_limit(0.0, 100), 0);
+        assert_eq!(integer_clip_limit(2.0, 32400), 253);
+        assert_eq!(integer_clip_limit(0.001, 100), 1);
+        // out of int range: cvttsd2si gives INT_MIN, then max(.., 1) = 1
+        assert_eq!(integer_clip_limit(1e12, 32400), 1);
+    }
+
+    #[test]
+    fn residual_redistribution() {
+        let mut hist = [0u32; 256];
+        hist[0] = 300;
+        let mut lut = [0u8; 256];
+        // clip at 10: 290 clipped, 1 to every bin, 34 more every 7th bin from 0.
+        tile_lut(&mut hist, 10, 1.0, &mut lut);
+        assert_eq!(hist[0], 12);
+        assert_eq!(hist[1], 1);
+        assert_eq!(hist[7], 2);
+        assert_eq!(hist.iter().sum::<u32>(), 300);
+    }
+}

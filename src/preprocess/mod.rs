@@ -1,0 +1,164 @@
+//! Pre-processing, byte-identical to OpenCV 4.14 on 8-bit gray images.
+//!
+//! One module per operation; each is a pure function of a [`GrayImage`](image::GrayImage) and a
+//! parameter struct whose `Default` is OpenCV's default (or, where OpenCV has none, the value the
+//! seed paper and the ArUco detector use). None of them touches files or threads; invalid
+//! parameters give [`Error::InvalidArgument`](crate::Error::InvalidArgument), and every operation
+//! accepts any image size, including empty, 1×1 and 1×N images (an empty input gives an empty
+//! output).
+//!
+//! | function | OpenCV |
+//! | --- | --- |
+//! | [`gray::to_gray`], [`gray::bgr_to_gray`] | `cv::cvtColor(COLOR_BGR2GRAY)` |
+//! | [`clahe::clahe`] | `cv::createCLAHE(clip, Size(cols, rows))->apply` |
+//! | [`normalize::min_max_normalize`] | `cv::normalize(NORM_MINMAX)` |
+//! | [`invert::invert`] | `cv::bitwise_not` (255 − v) |
+//! | [`blur::box_blur`] | `cv::blur` (BORDER_REFLECT_101) |
+//! | [`threshold::threshold`] | `cv::threshold(THRESH_BINARY / THRESH_BINARY_INV)` |
+//! | [`otsu::otsu`] | `cv::threshold(THRESH_OTSU)` |
+//! | [`adaptive::adaptive_threshold`] | `cv::adaptiveThreshold(ADAPTIVE_THRESH_MEAN_C)` |
+//! | [`methods`] | the seed paper's pipelines |
+
+pub mod adaptive;
+pub mod blur;
+pub mod clahe;
+pub mod gray;
+pub mod invert;
+pub mod methods;
+pub mod normalize;
+pub mod otsu;
+pub mod threshold;
+
+pub use adaptive::{AdaptiveThresholdParams, adaptive_threshold};
+pub use blur::{BlurParams, box_blur};
+pub use clahe::{ClaheParams, clahe};
+pub use gray::{bgr_to_gray, rgb_to_gray, to_gray};
+pub use invert::invert;
+pub use methods::{
+    IterativeThreshold, IterativeThresholdParams, MethodClaheParams, iterative_threshold,
+    method_clahe, method_normalize,
+};
+pub use normalize::{NormalizeParams, min_max_normalize};
+pub use otsu::{OtsuParams, otsu, otsu_level};
+pub use threshold::{ThresholdParams, threshold};
+
+use image::GrayImage;
+
+/// Wraps row-major pixels into an image. The callers always pass `width * height` bytes; should
+/// that ever not hold, a black image of the right size is returned rather than panicking.
+pub(crate) fn image_from_vec(width: u32, height: u32, pixels: Vec<u8>) -> GrayImage {
+    GrayImage::from_raw(width, height, pixels).unwrap_or_else(|| GrayImage::new(width, height))
+}
+
+/// Applies `f` to every pixel (the shape of invert and the fixed thresholds).
+pub(crate) fn map_pixels(image: &GrayImage, f: impl Fn(u8) -> u8) -> GrayImage {
+    let out: Vec<u8> = image.as_raw().iter().map(|&v| f(v)).collect();
+    image_from_vec(image.width(), image.height(), out)
+}
+
+/// Applies a 256-entry look-up table to every pixel.
+pub(crate) fn apply_lut(image: &GrayImage, lut: &[u8; 256]) -> GrayImage {
+    map_pixels(image, |v| lut[usize::from(v)])
+}
+
+/// How a filter reads pixels outside the image (OpenCV's `BorderTypes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Border {
+    /// `BORDER_REFLECT_101`: `gfedcb|abcdefgh|gfedcba`.
+    Reflect101,
+    /// `BORDER_REPLICATE`: `aaaaaa|abcdefgh|hhhhhhh`.
+    Replicate,
+}
+
+/// Maps a coordinate `p` (possibly outside `0..len`) to the pixel it reads, exactly as
+/// `cv::borderInterpolate` (core/src/copy.cpp) does, including the repeated reflection needed when
+/// the border is wider than the image. `len` must be at least 1.
+pub(crate) fn border_interpolate(p: i64, len: i64, border: Border) -> usize {
+    if (0..len).contains(&p) {
+        return p as usize;
+    }
+    match border {
+        Border::Replicate => {
+            if p < 0 {
+                0
+            } else {
+                (len - 1) as usize
+            }
+        }
+        Border::Reflect101 => {
+            if len == 1 {
+                return 0;
+            }
+            // Reflection with period 2 * (len - 1); equivalent to OpenCV's loop.
+            let period = 2 * (len - 1);
+            let mut q = p.rem_euclid(period);
+            if q >= len {
+                q = period - q;
+            }
+            q as usize
+        }
+    }
+}
+
+/// Rounds half to even and saturates to `0..=255`, as `cv::saturate_cast<uchar>(double)` does
+/// (`cvRound` is `lrint` under the default rounding mode).
+#[inline]
+pub(crate) fn saturate_u8_f64(v: f64) -> u8 {
+    let r = v.round_ties_even();
+    if r.is_nan() {
+        0
+    } else {
+        r.clamp(0.0, 255.0) as u8
+    }
+}
+
+/// As [`saturate_u8_f64`] for a float (`cv::saturate_cast<uchar>(float)`, SIMD `v_round` + pack).
+#[inline]
+pub(crate) fn saturate_u8_f32(v: f32) -> u8 {
+    let r = v.round_ties_even();
+    if r.is_nan() {
+        0
+    } else {
+        r.clamp(0.0, 255.0) as u8
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// OpenCV's loop, for comparison with the closed form.
+    fn reference(mut p: i64, len: i64) -> i64 {
+        if len == 1 {
+            return 0;
+        }
+        while p < 0 || p >= len {
+            if p < 0 {
+                p = -p;
+            } else {
+                p = len - 1 - (p - len) - 1;
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn reflect101_matches_opencv_loop() {
+        for len in 1..12 {
+            for p in -40..40 {
+                assert_eq!(
+                    border_interpolate(p, len, Border::Reflect101) as i64,
+                    reference(p, len),
+                    "p={p} len={len}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn replicate_clamps() {
+        assert_eq!(border_interpolate(-5, 4, Border::Replicate), 0);
+        assert_eq!(border_interpolate(9, 4, Border::Replicate), 3);
+        assert_eq!(border_interpolate(2, 4, Border::Replicate), 2);
+    }
+}
