@@ -262,7 +262,7 @@ fn decode_jpeg_luma(bytes: &[u8]) -> Result<GrayImage, Error> {
     use zune_jpeg::zune_core::options::DecoderOptions;
     let options = DecoderOptions::default()
         .jpeg_set_out_colorspace(ColorSpace::Luma)
-        .set_strict_mode(false);
+        .set_strict_mode(true);
     let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
     let pixels = dec
         .decode()
