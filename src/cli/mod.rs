@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod dictionaries;
+mod preprocess;
 
 /// seamark: fiducial-marker detection for underwater robots (ArUco, AprilTag and inverted 3D
 /// binary markers), bit-for-bit with OpenCV 4.14.
@@ -20,6 +21,9 @@ enum Command {
     /// List the predefined dictionaries (OpenCV name, short name, marker size, markers,
     /// correction bits), or print one dictionary's markers.
     Dictionaries(dictionaries::Args),
+    /// Run one pre-processing operation (byte-identical to OpenCV 4.14) on an image and write the
+    /// result as an 8-bit gray PNG: seamark preprocess OP [OPTIONS] INPUT OUTPUT.
+    Preprocess(preprocess::Args),
 }
 
 /// A failure the CLI reports on stderr before exiting with status 2.
@@ -57,6 +61,7 @@ pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Dictionaries(args) => dictionaries::run(args),
+        Command::Preprocess(args) => preprocess::run(args),
     };
     match result {
         Ok(code) => code,

@@ -7,7 +7,10 @@
 //! into a pixel in one of three ways, which this module reproduces:
 //!
 //! * `d ≤ 256` (16-bit sums): `((s + dd) · ds) >> 23`, with `ds ≈ 2^23 / d` and `dd ≈ d / 2`
-//!   chosen as in `ColumnSum<ushort, uchar>`;
+//!   chosen as in `ColumnSum<ushort, uchar>`. This is not always the rounded mean: for a
+//!   two-pixel kernel (2×1 or 1×2) it is `⌊s/2⌋ + 1`, so a constant `c` becomes `c + 1`, and
+//!   255 becomes 256, which OpenCV saturates to 255 in the first `⌊W/16⌋·16` pixels of a row
+//!   (SIMD pack) and truncates to 0 in the rest (scalar `(uchar)` cast) — reproduced here;
 //! * `256 < d ≤ 2^23` (32-bit sums): the first `⌊W/8⌋·8` pixels of each row go through OpenCV's
 //!   SIMD code, `round_half_even(f32(s) · f32(1/d))`, the remaining `W mod 8` through its scalar
 //!   tail, `round_half_even(s · (1/d))` in double (the two differ when `s/d` is within float
@@ -181,8 +184,9 @@ impl<'a> RowPadder<'a> {
 enum Scale {
     /// 1×1 kernel: the sum is the pixel.
     Identity,
-    /// `((s + dd) · ds) >> 23`, `ColumnSum<ushort, uchar>`.
-    Fixed { dd: u32, ds: u32 },
+    /// `((s + dd) · ds) >> 23`, `ColumnSum<ushort, uchar>`; saturated to 255 for
+    /// `x < vec_end` (SIMD pack), truncated to 8 bits after (scalar `(uchar)` cast).
+    Fixed { dd: u32, ds: u32, vec_end: usize },
     /// float for `x < vec_end`, double after, `ColumnSum<int, uchar>`.
     Float { f: f32, d: f64, vec_end: usize },
     /// double everywhere, `ColumnSum<double, uchar>`.
@@ -221,7 +225,8 @@ pub(crate) fn box_filter_rows(
         run::<u16>(src, kw, kh, border, Scale::Identity, emit);
     } else if area <= 256 {
         let (dd, ds) = fixed_point(area as usize);
-        run::<u16>(src, kw, kh, border, Scale::Fixed { dd, ds }, emit);
+        let vec_end = w / 16 * 16;
+        run::<u16>(src, kw, kh, border, Scale::Fixed { dd, ds, vec_end }, emit);
     } else if area <= 1 << 23 {
         let d = 1.0 / area as f64;
         let scale = Scale::Float {
@@ -286,10 +291,16 @@ fn combine<A: ToSum>(acc: &mut [A], new: &[A], old: &[A], out: &mut [u8], scale:
                 acc[i] = s.wsub(old[i]);
             }
         }
-        Scale::Fixed { dd, ds } => {
-            for i in 0..n {
+        Scale::Fixed { dd, ds, vec_end } => {
+            let v = vec_end.min(n);
+            for i in 0..v {
                 let s = acc[i].wadd(new[i]);
                 out[i] = (((s.to_u32() + dd) * ds) >> 23).min(255) as u8;
+                acc[i] = s.wsub(old[i]);
+            }
+            for i in v..n {
+                let s = acc[i].wadd(new[i]);
+                out[i] = (((s.to_u32() + dd) * ds) >> 23) as u8;
                 acc[i] = s.wsub(old[i]);
             }
         }
@@ -378,6 +389,34 @@ mod tests {
         assert_eq!(fixed_point(9), (4, 932068));
         // exact power of two: no rounding of ds, dd one above d/2.
         assert_eq!(fixed_point(256), (129, 32768));
+    }
+
+    /// Measured with OpenCV 4.14: `cv2.blur(np.full((3, 5), c), (2, 1))` is `c + 1`, and 0 for
+    /// c = 255 (width 5 < 16: all scalar); on a 20-wide row the first 16 pixels saturate to 255.
+    #[test]
+    fn two_pixel_kernel_quirk() {
+        for (c, want) in [(0u8, 1u8), (1, 2), (100, 101), (255, 0)] {
+            let img = GrayImage::from_pixel(5, 3, image::Luma([c]));
+            for (kw, kh) in [(2, 1), (1, 2)] {
+                let p = BlurParams {
+                    kernel_width: kw,
+                    kernel_height: kh,
+                };
+                let out = box_blur(&img, &p).unwrap();
+                assert!(out.as_raw().iter().all(|&v| v == want), "c={c} {kw}x{kh}");
+            }
+        }
+        let img = GrayImage::from_pixel(20, 2, image::Luma([255]));
+        let out = box_blur(
+            &img,
+            &BlurParams {
+                kernel_width: 2,
+                kernel_height: 1,
+            },
+        )
+        .unwrap();
+        let row: Vec<u8> = (0..20).map(|x| if x < 16 { 255 } else { 0 }).collect();
+        assert_eq!(&out.as_raw()[..20], &row[..]);
     }
 
     #[test]
