@@ -62,25 +62,13 @@ pub fn adaptive_threshold(
     let kw = if w == 1 { 1 } else { b as usize };
     let kh = if h == 1 { 1 } else { b as usize };
     let src = image.as_raw();
-    box_filter_rows(image, kw, kh, Border::Replicate, |y, mean| {
+    let flip = if params.inverse { 0xFF } else { 0 };
+    box_filter_rows(image, kw, kh, Border::Replicate, &mut out, |y, row| {
         let s = &src[y * w..(y + 1) * w];
-        let o = &mut out[y * w..(y + 1) * w];
-        if params.inverse {
-            for ((o, &v), &m) in o.iter_mut().zip(s).zip(mean) {
-                *o = if i16::from(v) - i16::from(m) <= -idelta {
-                    255
-                } else {
-                    0
-                };
-            }
-        } else {
-            for ((o, &v), &m) in o.iter_mut().zip(s).zip(mean) {
-                *o = if i16::from(v) - i16::from(m) > -idelta {
-                    255
-                } else {
-                    0
-                };
-            }
+        // BINARY: v − m > −idelta  ⇔  v + idelta > m; BINARY_INV is its complement.
+        for (o, &v) in row.iter_mut().zip(s) {
+            let above = i16::from(v) + idelta > i16::from(*o);
+            *o = u8::from(above).wrapping_neg() ^ flip;
         }
     });
     Ok(super::image_from_vec(image.width(), image.height(), out))

@@ -20,6 +20,7 @@
 use super::{Border, border_interpolate};
 use crate::Error;
 use image::GrayImage;
+use std::sync::OnceLock;
 
 /// Largest kernel side accepted (keeps the padded rows and sums of a call bounded).
 pub const MAX_KERNEL_SIDE: u32 = 1 << 16;
@@ -74,7 +75,8 @@ pub fn box_blur(image: &GrayImage, params: &BlurParams) -> Result<GrayImage, Err
             kw as usize,
             kh as usize,
             Border::Reflect101,
-            |y, row| out[y * w..(y + 1) * w].copy_from_slice(row),
+            &mut out,
+            |_, _| {},
         );
     }
     Ok(super::image_from_vec(image.width(), image.height(), out))
@@ -124,16 +126,32 @@ fn row_sums<A: Acc>(padded: &[u8], kw: usize, out: &mut [A]) {
             }
         }
     } else {
-        let mut s = A::default();
-        for &p in &padded[..kw] {
-            s = s.wadd(A::from_u8(p));
+        // Running sums, in four independent chains over four segments of the row so that the
+        // additions overlap (a single chain is latency-bound).
+        const CHAINS: usize = 4;
+        let seg = w.div_ceil(CHAINS);
+        let mut s = [A::default(); CHAINS];
+        for (c, sc) in s.iter_mut().enumerate() {
+            let start = c * seg;
+            if start >= w {
+                break;
+            }
+            for &p in &padded[start..start + kw] {
+                *sc = sc.wadd(A::from_u8(p));
+            }
         }
-        out[0] = s;
-        for x in 1..w {
-            s = s
-                .wadd(A::from_u8(padded[x + kw - 1]))
-                .wsub(A::from_u8(padded[x - 1]));
-            out[x] = s;
+        for i in 0..seg {
+            for (c, sc) in s.iter_mut().enumerate() {
+                let x = c * seg + i;
+                if x < w {
+                    if i > 0 {
+                        *sc = sc
+                            .wadd(A::from_u8(padded[x + kw - 1]))
+                            .wsub(A::from_u8(padded[x - 1]));
+                    }
+                    out[x] = *sc;
+                }
+            }
         }
     }
 }
@@ -187,6 +205,9 @@ enum Scale {
     /// `((s + dd) · ds) >> 23`, `ColumnSum<ushort, uchar>`; saturated to 255 for
     /// `x < vec_end` (SIMD pack), truncated to 8 bits after (scalar `(uchar)` cast).
     Fixed { dd: u32, ds: u32, vec_end: usize },
+    /// The same value as `Fixed` computed as `(((s + dd) · m) >> 16) >> k` in 16-bit lanes, used
+    /// only when it was verified equal to `Fixed` for every possible window sum of this area.
+    MulHi { dd: u16, m: u16, k: u32 },
     /// float for `x < vec_end`, double after, `ColumnSum<int, uchar>`.
     Float { f: f32, d: f64, vec_end: usize },
     /// double everywhere, `ColumnSum<double, uchar>`.
@@ -210,23 +231,61 @@ fn fixed_point(d: usize) -> (u32, u32) {
     (dd, ds)
 }
 
-/// Runs OpenCV's box filter (normalised, anchor at the centre) over `src` and hands each output
-/// row to `emit`. `kw`, `kh` ≥ 1, `src` non-empty.
+/// A 16-bit multiplier `m` and shift `k` with `(((s + dd) · m) >> 16) >> k == ((s + dd) · ds) >> 23`
+/// for every window sum `s` of a kernel of area `d` (`0 ≤ s ≤ 255·d`), if there is one; found by
+/// exhaustive check once per area and cached. Lets the 16-bit fixed-point division run as a
+/// high-half multiply.
+fn mulhi_multiplier(d: usize) -> Option<(u16, u32)> {
+    static CACHE: [OnceLock<Option<(u16, u32)>>; 257] = [const { OnceLock::new() }; 257];
+    if !(3..=256).contains(&d) {
+        return None;
+    }
+    *CACHE[d].get_or_init(|| {
+        let (dd, ds) = fixed_point(d);
+        let (dd, ds) = (u64::from(dd), u64::from(ds));
+        (0..8u32).find_map(|k| {
+            let centre = (ds << k) / 128;
+            (centre.saturating_sub(2)..=centre + 2)
+                .filter(|&m| m <= u64::from(u16::MAX))
+                .find(|&m| {
+                    (0..=255 * d as u64)
+                        .all(|s| (((s + dd) * m) >> 16) >> k == ((s + dd) * ds) >> 23)
+                })
+                .map(|m| (m as u16, k))
+        })
+    })
+}
+
+/// Runs OpenCV's box filter (normalised, anchor at the centre) over `src` into `out` (`w·h`
+/// bytes) and calls `post(y, row)` on each output row as soon as it is written (adaptive
+/// thresholding rewrites the mean row in place). `kw`, `kh` ≥ 1, `src` non-empty.
 pub(crate) fn box_filter_rows(
     src: &GrayImage,
     kw: usize,
     kh: usize,
     border: Border,
-    emit: impl FnMut(usize, &[u8]),
+    out: &mut [u8],
+    post: impl FnMut(usize, &mut [u8]),
 ) {
     let w = src.width() as usize;
     let area = kw as u64 * kh as u64;
     if area == 1 {
-        run::<u16>(src, kw, kh, border, Scale::Identity, emit);
+        run::<u16>(src, kw, kh, border, Scale::Identity, out, post);
     } else if area <= 256 {
         let (dd, ds) = fixed_point(area as usize);
-        let vec_end = w / 16 * 16;
-        run::<u16>(src, kw, kh, border, Scale::Fixed { dd, ds, vec_end }, emit);
+        let scale = match mulhi_multiplier(area as usize) {
+            Some((m, k)) => Scale::MulHi {
+                dd: dd as u16,
+                m,
+                k,
+            },
+            None => Scale::Fixed {
+                dd,
+                ds,
+                vec_end: w / 16 * 16,
+            },
+        };
+        run::<u16>(src, kw, kh, border, scale, out, post);
     } else if area <= 1 << 23 {
         let d = 1.0 / area as f64;
         let scale = Scale::Float {
@@ -234,12 +293,12 @@ pub(crate) fn box_filter_rows(
             d,
             vec_end: w / 8 * 8,
         };
-        run::<u32>(src, kw, kh, border, scale, emit);
+        run::<u32>(src, kw, kh, border, scale, out, post);
     } else {
         let scale = Scale::Double {
             d: 1.0 / area as f64,
         };
-        run::<u64>(src, kw, kh, border, scale, emit);
+        run::<u64>(src, kw, kh, border, scale, out, post);
     }
 }
 
@@ -304,11 +363,22 @@ fn combine<A: ToSum>(acc: &mut [A], new: &[A], old: &[A], out: &mut [u8], scale:
                 acc[i] = s.wsub(old[i]);
             }
         }
+        Scale::MulHi { dd, m, k } => {
+            let m = u32::from(m);
+            for i in 0..n {
+                let s = acc[i].wadd(new[i]);
+                let t = (s.to_u32() as u16).wrapping_add(dd);
+                let q = ((u32::from(t) * m) >> 16) as u16;
+                out[i] = (q >> k) as u8;
+                acc[i] = s.wsub(old[i]);
+            }
+        }
         Scale::Float { f, d, vec_end } => {
             let v = vec_end.min(n);
             for i in 0..v {
                 let s = acc[i].wadd(new[i]);
-                out[i] = super::saturate_u8_f32(s.to_u32() as f32 * f);
+                // s·f ≤ 255 (a mean of 8-bit values)
+                out[i] = super::saturate_u8_small(s.to_u32() as i32 as f32 * f);
                 acc[i] = s.wsub(old[i]);
             }
             for i in v..n {
@@ -333,7 +403,8 @@ fn run<A: ToSum>(
     kh: usize,
     border: Border,
     scale: Scale,
-    mut emit: impl FnMut(usize, &[u8]),
+    out: &mut [u8],
+    mut post: impl FnMut(usize, &mut [u8]),
 ) {
     let (w, h) = (src.width() as usize, src.height() as usize);
     let ay = kh / 2;
@@ -360,8 +431,7 @@ fn run<A: ToSum>(
             *a = a.wadd(v);
         }
     }
-    let mut out = vec![0u8; w];
-    for y in 0..h {
+    for (y, out_row) in out.chunks_exact_mut(w).take(h).enumerate() {
         let k_new = y + kh - 1;
         let sn = slot(k_new);
         if !table {
@@ -374,8 +444,8 @@ fn run<A: ToSum>(
         let so = slot(y);
         let new = &store[sn * w..(sn + 1) * w];
         let old = &store[so * w..(so + 1) * w];
-        combine(&mut acc, new, old, &mut out, scale);
-        emit(y, &out);
+        combine(&mut acc, new, old, out_row, scale);
+        post(y, out_row);
     }
 }
 
@@ -417,6 +487,20 @@ mod tests {
         .unwrap();
         let row: Vec<u8> = (0..20).map(|x| if x < 16 { 255 } else { 0 }).collect();
         assert_eq!(&out.as_raw()[..20], &row[..]);
+    }
+
+    #[test]
+    fn mulhi_is_exact_where_used() {
+        // 3×3 must take the fast path; every multiplier returned was checked exhaustively.
+        assert!(mulhi_multiplier(9).is_some());
+        assert!(mulhi_multiplier(2).is_none());
+        let found: Vec<usize> = (3..=256)
+            .filter(|&d| mulhi_multiplier(d).is_some())
+            .collect();
+        eprintln!("mulhi areas: {} of 254", found.len());
+        for d in [9, 15, 25, 49] {
+            assert!(found.contains(&d), "area {d}: {found:?}");
+        }
     }
 
     #[test]

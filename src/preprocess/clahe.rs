@@ -197,7 +197,8 @@ pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error
             let (a, a1) = (xa[x], xa1[x]);
             let res = (f32::from(p1[i1]) * a1 + f32::from(p1[i2]) * a) * ya1
                 + (f32::from(p2[i1]) * a1 + f32::from(p2[i2]) * a) * ya;
-            out[x] = super::saturate_u8_f32(res);
+            // res is a blend of values in 0..=255
+            out[x] = super::saturate_u8_small(res);
         }
     };
     let mut out = vec![0u8; w * h];

@@ -112,6 +112,16 @@ pub(crate) fn saturate_u8_f64(v: f64) -> u8 {
     }
 }
 
+/// [`saturate_u8_f32`] for `v` known to lie in `[-2^22, 2^22]`, in integer arithmetic after one
+/// float addition (vectorises; float-to-int casts with saturation do not on SSE2): the bits of
+/// `v + 1.5·2^23` are `0x4B40_0000 + round_half_even(v)` in that range.
+#[inline(always)]
+pub(crate) fn saturate_u8_small(v: f32) -> u8 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2^23
+    let r = (v + MAGIC).to_bits() as i32 - 0x4B40_0000;
+    r.clamp(0, 255) as u8
+}
+
 /// As [`saturate_u8_f64`] for a float (`cv::saturate_cast<uchar>(float)`, SIMD `v_round` + pack).
 #[inline]
 pub(crate) fn saturate_u8_f32(v: f32) -> u8 {
@@ -152,6 +162,18 @@ mod tests {
                     "p={p} len={len}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn small_saturation_matches_the_general_one() {
+        let mut v = -4000.0f32;
+        while v < 4000.0 {
+            assert_eq!(saturate_u8_small(v), saturate_u8_f32(v), "{v}");
+            v += 0.0625;
+        }
+        for v in [4194304.0f32, -4194304.0, 255.49998, 255.5, 254.5, 0.5, -0.5] {
+            assert_eq!(saturate_u8_small(v), saturate_u8_f32(v), "{v}");
         }
     }
 

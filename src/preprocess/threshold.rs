@@ -53,5 +53,7 @@ pub(crate) fn threshold_at(image: &GrayImage, t: i32, inverse: bool) -> GrayImag
         return super::map_pixels(image, |_| below);
     }
     let t = t as u8;
-    super::map_pixels(image, |v| if v > t { above } else { below })
+    // mask = 0xFF where v > t; xor with 0xFF for the inverse (a select that vectorises).
+    let flip = if inverse { 0xFF } else { 0 };
+    super::map_pixels(image, |v| u8::from(v > t).wrapping_neg() ^ flip)
 }

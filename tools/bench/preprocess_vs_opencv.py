@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""Times every pre-processing operation in seamark (criterion, benches/preprocess.rs) and in
+OpenCV 4.14 on the same 1920x1080 frame (OpenCV's gray image of the uw_1080p_10_inv fixture), in
+one run, both single-threaded, and prints a table with the ratio.
+
+Usage (from anywhere; needs the oracle's Python with cv2, e.g. tools/oracle/.venv after
+tools/oracle/regen.sh has created it):
+
+    tools/oracle/.venv/bin/python tools/bench/preprocess_vs_opencv.py [--no-cargo] [--rounds N]
+
+--no-cargo reads the last criterion results instead of running `cargo bench`. seamark runs with
+RAYON_NUM_THREADS=1 and OpenCV with cv2.setNumThreads(1). Times are medians. The host is shared,
+so the script interleaves: OpenCV is timed before and after `cargo bench` and the faster of the
+two medians is kept.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import cv2
+import numpy as np
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+FRAME = os.path.join(ROOT, "tests", "fixtures", "gray", "uw_1080p_10_inv.png")
+COLOUR = os.path.join(ROOT, "tests", "fixtures", "images", "synthetic", "uw_1080p_10_inv.jpg")
+CRITERION = os.path.join(ROOT, "target", "criterion", "preprocess")
+
+
+def opencv_ops(g, bgr):
+    clahe = cv2.createCLAHE(2.0, (8, 8))
+
+    def method_clahe():
+        c = clahe.apply(g)
+        n = cv2.normalize(cv2.bitwise_not(c), None, 0, 255, cv2.NORM_MINMAX)
+        return cv2.blur(n, (3, 3))
+
+    def sweep():
+        for t in range(0, 256, 5):
+            b = cv2.threshold(g, t, 255, cv2.THRESH_BINARY_INV)[1]
+            cv2.blur(b, (3, 3))
+
+    return {
+        "gray": ("cvtColor BGR2GRAY", lambda: cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)),
+        "clahe": ("CLAHE clip 2, 8x8", lambda: clahe.apply(g)),
+        "normalize": ("normalize MINMAX 0..255", lambda: cv2.normalize(g, None, 0, 255, cv2.NORM_MINMAX)),
+        "invert": ("bitwise_not", lambda: cv2.bitwise_not(g)),
+        "blur3": ("blur 3x3", lambda: cv2.blur(g, (3, 3))),
+        "blur7": ("blur 7x7", lambda: cv2.blur(g, (7, 7))),
+        "threshold": ("threshold 127 BINARY", lambda: cv2.threshold(g, 127, 255, cv2.THRESH_BINARY)),
+        "otsu": ("threshold OTSU", lambda: cv2.threshold(g, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)),
+        "adaptive3": ("adaptiveThreshold MEAN_C 3, 7, INV", lambda: cv2.adaptiveThreshold(
+            g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 3, 7)),
+        "adaptive23": ("adaptiveThreshold MEAN_C 23, 7, INV", lambda: cv2.adaptiveThreshold(
+            g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 23, 7)),
+        "method_clahe": ("method-clahe pipeline", method_clahe),
+        "method_normalize": ("method-normalize pipeline", lambda: cv2.bitwise_not(
+            cv2.normalize(g, None, 0, 255, cv2.NORM_MINMAX))),
+        "sweep": ("iterative sweep, 52 x (threshold + blur)", sweep),
+    }
+
+
+def time_opencv(ops, budget=1.0):
+    out = {}
+    for key, (_, f) in ops.items():
+        f()
+        ts = []
+        t_end = time.perf_counter() + budget
+        while time.perf_counter() < t_end or len(ts) < 5:
+            t0 = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t0)
+        out[key] = float(np.median(ts))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--no-cargo", action="store_true", help="use the last criterion results")
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    g = cv2.imread(FRAME, cv2.IMREAD_UNCHANGED)
+    bgr = cv2.imread(COLOUR, cv2.IMREAD_COLOR)
+    assert g is not None and g.shape == (1080, 1920) and g.dtype == np.uint8, FRAME
+    ops = opencv_ops(g, bgr)
+    before = time_opencv(ops)
+    if not args.no_cargo:
+        env = dict(os.environ, RAYON_NUM_THREADS="1")
+        subprocess.run(["cargo", "bench", "--bench", "preprocess"], cwd=ROOT, env=env, check=True,
+                       stdout=sys.stderr)
+    after = time_opencv(ops)
+    print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; medians; "
+          f"ratio = seamark / OpenCV (< 1: seamark faster)\n")
+    print("| operation | seamark (ms) | OpenCV (ms) | ratio |")
+    print("| --- | ---: | ---: | ---: |")
+    for key, (label, _) in ops.items():
+        path = os.path.join(CRITERION, key, "new", "estimates.json")
+        with open(path) as f:
+            ours = json.load(f)["median"]["point_estimate"] / 1e9
+        cv = min(before[key], after[key])
+        print(f"| {label} | {ours * 1e3:.3f} | {cv * 1e3:.3f} | {ours / cv:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
