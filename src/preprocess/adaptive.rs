@@ -53,10 +53,10 @@ pub fn adaptive_threshold(
         )));
     }
     let (w, h) = (image.width() as usize, image.height() as usize);
-    let mut out = vec![0u8; w * h];
     if w == 0 || h == 0 {
-        return Ok(super::image_from_vec(image.width(), image.height(), out));
+        return Ok(image.clone());
     }
+    let mut out = Vec::with_capacity(w * h);
     // |src − m| ≤ 255, so clamping the integer delta to ±512 changes no comparison.
     let idelta = if params.inverse { c.floor() } else { c.ceil() }.clamp(-512.0, 512.0) as i16;
     let kw = if w == 1 { 1 } else { b as usize };
@@ -67,7 +67,7 @@ pub fn adaptive_threshold(
         let s = &src[y * w..(y + 1) * w];
         // BINARY: v − m > −idelta  ⇔  v + idelta > m; BINARY_INV is its complement.
         for (o, &v) in row.iter_mut().zip(s) {
-            let above = i16::from(v) + idelta > i16::from(*o);
+            let above = i16::from(v).wrapping_add(idelta) > i16::from(*o);
             *o = u8::from(above).wrapping_neg() ^ flip;
         }
     });

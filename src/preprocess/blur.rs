@@ -68,7 +68,7 @@ pub fn box_blur(image: &GrayImage, params: &BlurParams) -> Result<GrayImage, Err
         }
     }
     let (w, h) = (image.width() as usize, image.height() as usize);
-    let mut out = vec![0u8; w * h];
+    let mut out = Vec::with_capacity(w * h);
     if w > 0 && h > 0 {
         box_filter_rows(
             image,
@@ -112,45 +112,44 @@ impl_acc!(u16);
 impl_acc!(u32);
 impl_acc!(u64);
 
+/// Horizontal window sums for a kernel width known at compile time: one pass, vectorised.
+#[inline(always)]
+fn row_sums_k<A: Acc, const K: usize>(padded: &[u8], out: &mut [A]) {
+    let w = out.len();
+    let windows = padded[..w + K - 1].windows(K);
+    for (o, win) in out.iter_mut().zip(windows) {
+        let mut s = A::from_u8(win[0]);
+        for &p in &win[1..K] {
+            s = s.wadd(A::from_u8(p));
+        }
+        *o = s;
+    }
+}
+
 /// Horizontal window sums of one padded row (`padded.len() == out.len() + kw - 1`).
 fn row_sums<A: Acc>(padded: &[u8], kw: usize, out: &mut [A]) {
     let w = out.len();
-    if kw <= 8 {
-        // Whole-row vector adds: kw passes, each auto-vectorised.
-        for (o, &p) in out.iter_mut().zip(&padded[..w]) {
-            *o = A::from_u8(p);
-        }
-        for i in 1..kw {
-            for (o, &p) in out.iter_mut().zip(&padded[i..i + w]) {
-                *o = o.wadd(A::from_u8(p));
+    match kw {
+        1 => row_sums_k::<A, 1>(padded, out),
+        2 => row_sums_k::<A, 2>(padded, out),
+        3 => row_sums_k::<A, 3>(padded, out),
+        4 => row_sums_k::<A, 4>(padded, out),
+        5 => row_sums_k::<A, 5>(padded, out),
+        6 => row_sums_k::<A, 6>(padded, out),
+        7 => row_sums_k::<A, 7>(padded, out),
+        8 => row_sums_k::<A, 8>(padded, out),
+        _ => {
+            // Differences of a running prefix sum: one dependent addition per pixel, then a
+            // vectorised subtraction (wrapping arithmetic is exact: every true sum fits in A).
+            let mut prefix = Vec::with_capacity(w + kw);
+            let mut acc = A::default();
+            prefix.push(acc);
+            for &p in &padded[..w + kw - 1] {
+                acc = acc.wadd(A::from_u8(p));
+                prefix.push(acc);
             }
-        }
-    } else {
-        // Running sums, in four independent chains over four segments of the row so that the
-        // additions overlap (a single chain is latency-bound).
-        const CHAINS: usize = 4;
-        let seg = w.div_ceil(CHAINS);
-        let mut s = [A::default(); CHAINS];
-        for (c, sc) in s.iter_mut().enumerate() {
-            let start = c * seg;
-            if start >= w {
-                break;
-            }
-            for &p in &padded[start..start + kw] {
-                *sc = sc.wadd(A::from_u8(p));
-            }
-        }
-        for i in 0..seg {
-            for (c, sc) in s.iter_mut().enumerate() {
-                let x = c * seg + i;
-                if x < w {
-                    if i > 0 {
-                        *sc = sc
-                            .wadd(A::from_u8(padded[x + kw - 1]))
-                            .wsub(A::from_u8(padded[x - 1]));
-                    }
-                    out[x] = *sc;
-                }
+            for ((o, &hi), &lo) in out.iter_mut().zip(&prefix[kw..]).zip(&prefix[..w]) {
+                *o = hi.wsub(lo);
             }
         }
     }
@@ -180,6 +179,28 @@ impl<'a> RowPadder<'a> {
             left,
             right,
             buf: vec![0u8; w + kw - 1],
+        }
+    }
+
+    /// Horizontal window sums of row `y`. Short kernels read the interior straight from the
+    /// image row and only the few border pixels through `border_interpolate`; others pad first.
+    fn sums<A: Acc>(&mut self, y: usize, kw: usize, border: Border, out: &mut [A]) {
+        let w = self.w;
+        if kw > 8 || w < kw {
+            row_sums(self.pad(y), kw, out);
+            return;
+        }
+        let row = &self.src[y * w..(y + 1) * w];
+        let ax = kw / 2;
+        let inner = w - kw + 1;
+        row_sums(row, kw, &mut out[ax..ax + inner]);
+        for x in (0..ax).chain(ax + inner..w) {
+            let mut s = A::default();
+            for i in 0..kw {
+                let p = border_interpolate(x as i64 + i as i64 - ax as i64, w as i64, border);
+                s = s.wadd(A::from_u8(row[p]));
+            }
+            out[x] = s;
         }
     }
 
@@ -256,15 +277,16 @@ fn mulhi_multiplier(d: usize) -> Option<(u16, u32)> {
     })
 }
 
-/// Runs OpenCV's box filter (normalised, anchor at the centre) over `src` into `out` (`w·h`
-/// bytes) and calls `post(y, row)` on each output row as soon as it is written (adaptive
-/// thresholding rewrites the mean row in place). `kw`, `kh` ≥ 1, `src` non-empty.
+/// Runs OpenCV's box filter (normalised, anchor at the centre) over `src`, appending the `h`
+/// output rows to `out` (which starts empty), and calls `post(y, row)` on each output row as soon
+/// as it is written (adaptive thresholding rewrites the mean row in place). `kw`, `kh` ≥ 1, `src`
+/// non-empty.
 pub(crate) fn box_filter_rows(
     src: &GrayImage,
     kw: usize,
     kh: usize,
     border: Border,
-    out: &mut [u8],
+    out: &mut Vec<u8>,
     post: impl FnMut(usize, &mut [u8]),
 ) {
     let w = src.width() as usize;
@@ -274,6 +296,9 @@ pub(crate) fn box_filter_rows(
     } else if area <= 256 {
         let (dd, ds) = fixed_point(area as usize);
         let scale = match mulhi_multiplier(area as usize) {
+            Some((m, k)) if kh <= 8 && kh <= src.height() as usize => {
+                return run_direct(src, kw, kh, border, (dd as u16, m, k), out, post);
+            }
             Some((m, k)) => Scale::MulHi {
                 dd: dd as u16,
                 m,
@@ -397,13 +422,71 @@ fn combine<A: ToSum>(acc: &mut [A], new: &[A], old: &[A], out: &mut [u8], scale:
     }
 }
 
+/// `out[x] = (((Σ_j rows[j][x] + dd) · m) >> 16) >> k` for a kernel height known at compile
+/// time (16-bit sums; no running sum needed).
+#[inline(always)]
+fn direct_mulhi<const KH: usize>(rows: [&[u16]; KH], out: &mut [u8], dd: u16, m: u16, k: u32) {
+    let n = out.len();
+    let rows = rows.map(|r| &r[..n]);
+    let m = u32::from(m);
+    for (x, o) in out.iter_mut().enumerate() {
+        let mut s = dd;
+        for r in &rows {
+            s = s.wrapping_add(r[x]);
+        }
+        let q = ((u32::from(s) * m) >> 16) as u16;
+        *o = (q >> k) as u8;
+    }
+}
+
+/// The short-kernel 16-bit path (`kh ≤ 8`, high-half multiply): row sums in a ring of `kh` rows,
+/// each output row the direct sum of the ring.
+fn run_direct(
+    src: &GrayImage,
+    kw: usize,
+    kh: usize,
+    border: Border,
+    (dd, m, k): (u16, u16, u32),
+    out: &mut Vec<u8>,
+    mut post: impl FnMut(usize, &mut [u8]),
+) {
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    let ay = kh / 2;
+    let mut padder = RowPadder::new(src.as_raw(), w, kw, border);
+    let src_row = |k: usize| border_interpolate(k as i64 - ay as i64, h as i64, border);
+    let mut ring = vec![0u16; kh * w];
+    let mut row_buf = vec![0u8; w];
+    for kv in 0..kh - 1 {
+        let sl = kv % kh;
+        padder.sums(src_row(kv), kw, border, &mut ring[sl * w..(sl + 1) * w]);
+    }
+    for y in 0..h {
+        let k_new = y + kh - 1;
+        let sn = k_new % kh;
+        padder.sums(src_row(k_new), kw, border, &mut ring[sn * w..(sn + 1) * w]);
+        let rows: Vec<&[u16]> = ring.chunks_exact(w).collect();
+        macro_rules! go {
+            ($($n:literal),*) => {
+                match kh {
+                    $($n => direct_mulhi::<$n>(std::array::from_fn(|j| rows[j]), &mut row_buf, dd, m, k),)*
+                    _ => unreachable!("kh ≤ 8 checked by the caller"),
+                }
+            };
+        }
+        go!(1, 2, 3, 4, 5, 6, 7, 8);
+        out.extend_from_slice(&row_buf);
+        let start = out.len() - w;
+        post(y, &mut out[start..]);
+    }
+}
+
 fn run<A: ToSum>(
     src: &GrayImage,
     kw: usize,
     kh: usize,
     border: Border,
     scale: Scale,
-    out: &mut [u8],
+    out: &mut Vec<u8>,
     mut post: impl FnMut(usize, &mut [u8]),
 ) {
     let (w, h) = (src.width() as usize, src.height() as usize);
@@ -417,7 +500,7 @@ fn run<A: ToSum>(
     let mut store = vec![A::default(); slots * w];
     if table {
         for y in 0..h {
-            row_sums(padder.pad(y), kw, &mut store[y * w..(y + 1) * w]);
+            padder.sums(y, kw, border, &mut store[y * w..(y + 1) * w]);
         }
     }
     let slot = |k: usize| if table { src_row(k) } else { k % kh };
@@ -425,27 +508,26 @@ fn run<A: ToSum>(
     for k in 0..kh - 1 {
         let sl = slot(k);
         if !table {
-            row_sums(padder.pad(src_row(k)), kw, &mut store[sl * w..(sl + 1) * w]);
+            padder.sums(src_row(k), kw, border, &mut store[sl * w..(sl + 1) * w]);
         }
         for (a, &v) in acc.iter_mut().zip(&store[sl * w..(sl + 1) * w]) {
             *a = a.wadd(v);
         }
     }
-    for (y, out_row) in out.chunks_exact_mut(w).take(h).enumerate() {
+    let mut out_row = vec![0u8; w];
+    for y in 0..h {
         let k_new = y + kh - 1;
         let sn = slot(k_new);
         if !table {
-            row_sums(
-                padder.pad(src_row(k_new)),
-                kw,
-                &mut store[sn * w..(sn + 1) * w],
-            );
+            padder.sums(src_row(k_new), kw, border, &mut store[sn * w..(sn + 1) * w]);
         }
         let so = slot(y);
         let new = &store[sn * w..(sn + 1) * w];
         let old = &store[so * w..(so + 1) * w];
-        combine(&mut acc, new, old, out_row, scale);
-        post(y, out_row);
+        combine(&mut acc, new, old, &mut out_row, scale);
+        out.extend_from_slice(&out_row);
+        let start = out.len() - w;
+        post(y, &mut out[start..]);
     }
 }
 

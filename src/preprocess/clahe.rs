@@ -149,12 +149,23 @@ pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error
     let mut luts = vec![0u8; tx * ty * 256];
     let make_lut = |k: usize, lut: &mut [u8]| {
         let (tyi, txi) = (k / tx, k % tx);
-        let mut hist = [0u32; 256];
+        let mut parts = [[0u32; 256]; 4];
         for y in tyi * th..(tyi + 1) * th {
             let row = &lut_src[y * lw + txi * tw..][..tw];
-            for &v in row {
-                hist[usize::from(v)] += 1;
+            let mut quads = row.chunks_exact(4);
+            for q in &mut quads {
+                parts[0][usize::from(q[0])] += 1;
+                parts[1][usize::from(q[1])] += 1;
+                parts[2][usize::from(q[2])] += 1;
+                parts[3][usize::from(q[3])] += 1;
             }
+            for &v in quads.remainder() {
+                parts[0][usize::from(v)] += 1;
+            }
+        }
+        let mut hist = [0u32; 256];
+        for (i, h) in hist.iter_mut().enumerate() {
+            *h = parts[0][i] + parts[1][i] + parts[2][i] + parts[3][i];
         }
         tile_lut(&mut hist, clip, lut_scale, lut);
     };
@@ -167,36 +178,64 @@ pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error
         .enumerate()
         .for_each(|(k, l)| make_lut(k, l));
 
-    // Per-column interpolation data (CLAHE_Interpolation_Body's constructor).
+    // Per-column interpolation data (CLAHE_Interpolation_Body's constructor), and the runs of
+    // columns that share the same pair of tile columns.
     let inv_tw = 1.0f32 / tw as f32;
-    let mut ind1 = Vec::with_capacity(w);
-    let mut ind2 = Vec::with_capacity(w);
     let mut xa = Vec::with_capacity(w);
     let mut xa1 = Vec::with_capacity(w);
+    let mut runs: Vec<(usize, usize, usize, usize)> = Vec::new(); // (start, end, t1, t2)
     for x in 0..w {
         let txf = x as f32 * inv_tw - 0.5f32;
         let t1 = txf.floor() as i64;
         let a = txf - t1 as f32;
         xa.push(a);
         xa1.push(1.0f32 - a);
-        ind1.push(t1.max(0) as usize * 256);
-        ind2.push((t1 + 1).min(tx as i64 - 1) as usize * 256);
+        let (c1, c2) = (t1.max(0) as usize, (t1 + 1).min(tx as i64 - 1) as usize);
+        match runs.last_mut() {
+            Some(r) if (r.2, r.3) == (c1, c2) => r.1 = x + 1,
+            _ => runs.push((x, x + 1, c1, c2)),
+        }
     }
     let inv_th = 1.0f32 / th as f32;
+    let lut_at = |row: usize, col: usize| -> &[u8; 256] {
+        let k = (row * tx + col) * 256;
+        // Each table is exactly 256 bytes; the conversion cannot fail.
+        luts[k..k + 256].try_into().unwrap_or(&[0u8; 256])
+    };
     let interpolate_row = |y: usize, out: &mut [u8]| {
         let tyf = y as f32 * inv_th - 0.5f32;
         let t1 = tyf.floor() as i64;
         let ya = tyf - t1 as f32;
         let ya1 = 1.0f32 - ya;
-        let p1 = &luts[t1.max(0) as usize * tx * 256..][..tx * 256];
-        let p2 = &luts[(t1 + 1).min(ty as i64 - 1) as usize * tx * 256..][..tx * 256];
+        let (r1, r2) = (t1.max(0) as usize, (t1 + 1).min(ty as i64 - 1) as usize);
         let row = &src[y * w..(y + 1) * w];
-        for x in 0..w {
-            let v = usize::from(row[x]);
-            let (i1, i2) = (ind1[x] + v, ind2[x] + v);
-            let (a, a1) = (xa[x], xa1[x]);
-            let res = (f32::from(p1[i1]) * a1 + f32::from(p1[i2]) * a) * ya1
-                + (f32::from(p2[i1]) * a1 + f32::from(p2[i2]) * a) * ya;
+        // Pass 1 (table look-ups, scalar): the four tables' values for each pixel.
+        let mut g = vec![0u8; 4 * w];
+        let (g11, rest) = g.split_at_mut(w);
+        let (g12, rest) = rest.split_at_mut(w);
+        let (g21, g22) = rest.split_at_mut(w);
+        for &(start, end, c1, c2) in &runs {
+            let (l11, l12, l21, l22) = (
+                lut_at(r1, c1),
+                lut_at(r1, c2),
+                lut_at(r2, c1),
+                lut_at(r2, c2),
+            );
+            for x in start..end {
+                let v = usize::from(row[x]);
+                g11[x] = l11[v];
+                g12[x] = l12[v];
+                g21[x] = l21[v];
+                g22[x] = l22[v];
+            }
+        }
+        // Pass 2 (float blend, vectorised), in OpenCV's operation order.
+        let n = out.len();
+        let (g11, g12, g21, g22) = (&g11[..n], &g12[..n], &g21[..n], &g22[..n]);
+        let (xa, xa1) = (&xa[..n], &xa1[..n]);
+        for x in 0..n {
+            let res = (f32::from(g11[x]) * xa1[x] + f32::from(g12[x]) * xa[x]) * ya1
+                + (f32::from(g21[x]) * xa1[x] + f32::from(g22[x]) * xa[x]) * ya;
             // res is a blend of values in 0..=255
             out[x] = super::saturate_u8_small(res);
         }
