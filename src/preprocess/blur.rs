@@ -236,7 +236,7 @@ enum Scale {
 }
 
 /// OpenCV's `divScale`/`divDelta` for a 16-bit-sum box filter of area `d` (≥ 2).
-fn fixed_point(d: usize) -> (u32, u32) {
+pub(crate) fn fixed_point(d: usize) -> (u32, u32) {
     const SHIFT: u32 = 23;
     let scale = 1.0 / d as f64;
     let d = (1.0 / scale).round_ties_even() as u32;
@@ -256,7 +256,7 @@ fn fixed_point(d: usize) -> (u32, u32) {
 /// for every window sum `s` of a kernel of area `d` (`0 ≤ s ≤ 255·d`), if there is one; found by
 /// exhaustive check once per area and cached. Lets the 16-bit fixed-point division run as a
 /// high-half multiply.
-fn mulhi_multiplier(d: usize) -> Option<(u16, u32)> {
+pub(crate) fn mulhi_multiplier(d: usize) -> Option<(u16, u32)> {
     static CACHE: [OnceLock<Option<(u16, u32)>>; 257] = [const { OnceLock::new() }; 257];
     if !(3..=256).contains(&d) {
         return None;

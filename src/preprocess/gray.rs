@@ -21,10 +21,17 @@ pub fn gray_value(r: u8, g: u8, b: u8) -> u8 {
 
 fn from_interleaved(width: u32, height: u32, data: &[u8], channels: usize, rgb: bool) -> GrayImage {
     let (ri, bi) = if rgb { (0, 2) } else { (2, 0) };
-    let out: Vec<u8> = data
-        .chunks_exact(channels)
-        .map(|p| gray_value(p[ri], p[1], p[bi]))
-        .collect();
+    let n = data.len() / channels;
+    let mut out = vec![0u8; n];
+    // Weights as 16-bit values and products summed in 32 bits: the shape of `pmaddwd`.
+    let (wr, wg, wb) = (RY as i32, GY as i32, BY as i32);
+    for (o, p) in out.iter_mut().zip(data.chunks_exact(channels)) {
+        let y = i32::from(p[bi] as i16) * wb
+            + i32::from(p[1] as i16) * wg
+            + i32::from(p[ri] as i16) * wr
+            + (1 << (SHIFT - 1));
+        *o = (y >> SHIFT) as u8;
+    }
     super::image_from_vec(width, height, out)
 }
 

@@ -5,13 +5,11 @@
 //! * [`iterative_threshold`]: for `t = 0, 5, …, 255`, inverse threshold at `t`, then blur 3×3 —
 //!   one binarised image per `t`, for the detector to choose from.
 //!
-//! Each step is the corresponding OpenCV call, so each pipeline equals the same chain of OpenCV
-//! calls byte for byte.
+//! Each pipeline equals the same chain of OpenCV calls byte for byte (the parity tests compare
+//! them with OpenCV's `createCLAHE`, `bitwise_not`, `normalize`, `threshold` and `blur`).
 
-use super::{
-    BlurParams, ClaheParams, NormalizeParams, box_blur, clahe, invert, min_max_normalize,
-    threshold::threshold_at,
-};
+use super::normalize::{min_max, normalize_lut};
+use super::{BlurParams, ClaheParams, apply_lut, box_blur, clahe, threshold::threshold_at};
 use crate::Error;
 use image::GrayImage;
 
@@ -34,20 +32,28 @@ impl Default for MethodClaheParams {
     }
 }
 
-/// `blur(normalize(255 − clahe(src), 0, 255, NORM_MINMAX), 3×3)`.
+/// `blur(normalize(255 − clahe(src), 0, 255, NORM_MINMAX), 3×3)`. The inversion and the
+/// normalisation are applied as one look-up table (the inverted image's extremes are
+/// `255 − max` and `255 − min`), which gives the same bytes in one pass.
 pub fn method_clahe(image: &GrayImage, params: &MethodClaheParams) -> Result<GrayImage, Error> {
     let c = clahe(image, &params.clahe)?;
-    let n = min_max_normalize(&invert(&c), &NormalizeParams::default())?;
-    box_blur(&n, &BlurParams::default())
+    let (smin, smax) = min_max(c.as_raw());
+    let n = normalize_lut(255 - smax, 255 - smin, 0.0, 255.0);
+    let mut lut = [0u8; 256];
+    for (v, l) in lut.iter_mut().enumerate() {
+        *l = n[255 - v];
+    }
+    box_blur(&apply_lut(&c, &lut), &BlurParams::default())
 }
 
-/// `255 − normalize(src, 0, 255, NORM_MINMAX)`.
+/// `255 − normalize(src, 0, 255, NORM_MINMAX)`, as one look-up table.
 pub fn method_normalize(image: &GrayImage) -> GrayImage {
-    match min_max_normalize(image, &NormalizeParams::default()) {
-        Ok(n) => invert(&n),
-        // The default range is finite, so normalisation cannot fail.
-        Err(_) => invert(image),
+    let (smin, smax) = min_max(image.as_raw());
+    let mut lut = normalize_lut(smin, smax, 0.0, 255.0);
+    for l in lut.iter_mut() {
+        *l = 255 - *l;
     }
+    apply_lut(image, &lut)
 }
 
 /// Parameters of [`iterative_threshold`] (the paper's sweep by default).
@@ -111,8 +117,14 @@ impl Iterator for IterativeThreshold<'_> {
         self.next = t
             .checked_add(self.params.step)
             .filter(|&n| n <= self.params.end);
+        let b = self.params.blur;
+        if (b.kernel_width, b.kernel_height) == (3, 3) {
+            if let Some(img) = inverse_threshold_blur3(self.image, t) {
+                return Some((t, img));
+            }
+        }
         let binary = threshold_at(self.image, i32::from(t), true);
-        let blurred = box_blur(&binary, &self.params.blur).unwrap_or(binary);
+        let blurred = box_blur(&binary, &b).unwrap_or(binary);
         Some((t, blurred))
     }
 
@@ -126,3 +138,83 @@ impl Iterator for IterativeThreshold<'_> {
 }
 
 impl ExactSizeIterator for IterativeThreshold<'_> {}
+
+/// `blur(threshold(src, t, 255, THRESH_BINARY_INV), 3×3)` in one pass. The thresholded image is
+/// 0/255, so every 3×3 window sum is `255·k` with `k` the number of pixels `≤ t` in the window
+/// (`BORDER_REFLECT_101`); counting in bytes and then applying the box filter's own division to
+/// `255·k` gives exactly the bytes of the two-step computation. `None` if the 3×3 division has no
+/// 16-bit form (it has; checked by a unit test in `blur`).
+fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
+    use super::{Border, blur::fixed_point, blur::mulhi_multiplier, border_interpolate};
+    let (m, k) = mulhi_multiplier(9)?;
+    let dd = fixed_point(9).0 as u16;
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    if w == 0 || h == 0 {
+        return Some(src.clone());
+    }
+    let px = src.as_raw();
+    let (xl, xr) = (
+        border_interpolate(-1, w as i64, Border::Reflect101),
+        border_interpolate(w as i64, w as i64, Border::Reflect101),
+    );
+    // Horizontal counts of one source row, through a padded 0/1 mask.
+    let mut mask = vec![0u8; w + 2];
+    let mut counts = |y: usize, out: &mut [u8]| {
+        let row = &px[y * w..(y + 1) * w];
+        for (o, &v) in mask[1..=w].iter_mut().zip(row) {
+            *o = u8::from(v <= t);
+        }
+        mask[0] = mask[1 + xl];
+        mask[w + 1] = mask[1 + xr];
+        for (o, win) in out.iter_mut().zip(mask.windows(3)) {
+            *o = win[0] + win[1] + win[2];
+        }
+    };
+    let row_of = |k: i64| border_interpolate(k, h as i64, Border::Reflect101);
+    let mut ring = vec![0u8; 3 * w];
+    let (r0, rest) = ring.split_at_mut(w);
+    let (r1, r2) = rest.split_at_mut(w);
+    let mut rows = [r0, r1, r2];
+    counts(row_of(-1), rows[0]);
+    counts(row_of(0), rows[1]);
+    let mut out = Vec::with_capacity(w * h);
+    let mut line = vec![0u8; w];
+    let m = u32::from(m);
+    for y in 0..h {
+        counts(row_of(y as i64 + 1), rows[2]);
+        {
+            let (a, b, c) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
+            for (x, o) in line.iter_mut().enumerate() {
+                let s = u16::from(a[x] + b[x] + c[x]) * 255 + dd;
+                *o = ((((u32::from(s) * m) >> 16) as u16) >> k) as u8;
+            }
+        }
+        out.extend_from_slice(&line);
+        rows.rotate_left(1);
+    }
+    Some(super::image_from_vec(src.width(), src.height(), out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fused_sweep_step_equals_threshold_then_blur() {
+        for (w, h) in [(1, 1), (1, 5), (5, 1), (2, 2), (3, 7), (17, 9), (40, 3)] {
+            let g = GrayImage::from_fn(w, h, |x, y| image::Luma([((x * 37 + y * 91) % 256) as u8]));
+            for t in [0u8, 5, 100, 200, 254, 255] {
+                let two_step = box_blur(
+                    &threshold_at(&g, i32::from(t), true),
+                    &BlurParams::default(),
+                )
+                .unwrap();
+                assert_eq!(
+                    inverse_threshold_blur3(&g, t).unwrap(),
+                    two_step,
+                    "{w}x{h} t={t}"
+                );
+            }
+        }
+    }
+}
