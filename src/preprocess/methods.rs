@@ -143,11 +143,10 @@ impl ExactSizeIterator for IterativeThreshold<'_> {}
 /// 0/255, so every 3×3 window sum is `255·k` with `k` the number of pixels `≤ t` in the window
 /// (`BORDER_REFLECT_101`); counting in bytes and then applying the box filter's own division to
 /// `255·k` gives exactly the bytes of the two-step computation. `None` if the 3×3 division has no
-/// 16-bit form (it has; checked by a unit test in `blur`).
+/// 16-bit form (it has; checked by the unit test below).
 fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
-    use super::{Border, blur::fixed_point, blur::mulhi_multiplier, border_interpolate};
-    let (m, k) = mulhi_multiplier(9)?;
-    let dd = fixed_point(9).0 as u16;
+    use super::{Border, border_interpolate};
+    let (a, b, shift) = count_to_pixel()?;
     let (w, h) = (src.width() as usize, src.height() as usize);
     if w == 0 || h == 0 {
         return Some(src.clone());
@@ -179,14 +178,13 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
     counts(row_of(0), rows[1]);
     let mut out = Vec::with_capacity(w * h);
     let mut line = vec![0u8; w];
-    let m = u32::from(m);
     for y in 0..h {
         counts(row_of(y as i64 + 1), rows[2]);
         {
-            let (a, b, c) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
+            let (r0, r1, r2) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
             for (x, o) in line.iter_mut().enumerate() {
-                let s = u16::from(a[x] + b[x] + c[x]) * 255 + dd;
-                *o = ((((u32::from(s) * m) >> 16) as u16) >> k) as u8;
+                let k = u16::from(r0[x] + r1[x] + r2[x]);
+                *o = (k.wrapping_mul(a).wrapping_add(b) >> shift) as u8;
             }
         }
         out.extend_from_slice(&line);
@@ -195,9 +193,52 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
     Some(super::image_from_vec(src.width(), src.height(), out))
 }
 
+/// The 3×3 box filter's output for a window of `k` white (255) pixels, `k = 0..=9`, written as
+/// `(k·a + b) >> shift` in 16-bit arithmetic: found once by search and checked against the box
+/// filter's own division for all ten values (so the fused sweep is exact by construction).
+fn count_to_pixel() -> Option<(u16, u16, u32)> {
+    use super::blur::{fixed_point, mulhi_multiplier};
+    use std::sync::OnceLock;
+    static FORM: OnceLock<Option<(u16, u16, u32)>> = OnceLock::new();
+    *FORM.get_or_init(|| {
+        let (m, k) = mulhi_multiplier(9)?;
+        let dd = fixed_point(9).0 as u64;
+        let want: Vec<i64> = (0..=9u64)
+            .map(|c| ((((255 * c + dd) * u64::from(m)) >> 16) >> k) as i64)
+            .collect();
+        for shift in 4..=12u32 {
+            for a in 0..=(65535 / 9) as i64 {
+                let lo = (0..=9).map(|c| (want[c as usize] << shift) - c * a).max()?;
+                let hi = (0..=9)
+                    .map(|c| ((want[c as usize] + 1) << shift) - 1 - c * a)
+                    .min()?;
+                if lo >= 0 && lo <= hi && 9 * a + lo <= 65535 {
+                    return Some((a as u16, lo as u16, shift));
+                }
+            }
+        }
+        None
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn count_form_exists_and_is_exact() {
+        let (a, b, shift) = count_to_pixel().expect("a 16-bit form of the 3×3 division");
+        // k white pixels in a 3×3 image: the centre's window is the whole image.
+        for k in 0..=9u32 {
+            let g = GrayImage::from_fn(3, 3, |x, y| {
+                image::Luma([if y * 3 + x < k { 255 } else { 0 }])
+            });
+            let centre = box_blur(&g, &BlurParams::default())
+                .unwrap()
+                .get_pixel(1, 1)[0];
+            assert_eq!(((k as u16 * a + b) >> shift) as u8, centre, "k = {k}");
+        }
+    }
 
     #[test]
     fn fused_sweep_step_equals_threshold_then_blur() {
