@@ -8,8 +8,8 @@
 //! Each pipeline equals the same chain of OpenCV calls byte for byte (the parity tests compare
 //! them with OpenCV's `createCLAHE`, `bitwise_not`, `normalize`, `threshold` and `blur`).
 
-use super::normalize::{min_max, normalize_lut};
-use super::{BlurParams, ClaheParams, apply_lut, box_blur, clahe, threshold::threshold_at};
+use super::normalize::{apply_monotone_lut, min_max, normalize_lut};
+use super::{BlurParams, ClaheParams, box_blur, clahe, threshold::threshold_at};
 use crate::Error;
 use image::GrayImage;
 
@@ -43,7 +43,10 @@ pub fn method_clahe(image: &GrayImage, params: &MethodClaheParams) -> Result<Gra
     for (v, l) in lut.iter_mut().enumerate() {
         *l = n[255 - v];
     }
-    box_blur(&apply_lut(&c, &lut), &BlurParams::default())
+    box_blur(
+        &apply_monotone_lut(&c, &lut, smin, smax),
+        &BlurParams::default(),
+    )
 }
 
 /// `255 − normalize(src, 0, 255, NORM_MINMAX)`, as one look-up table.
@@ -53,7 +56,7 @@ pub fn method_normalize(image: &GrayImage) -> GrayImage {
     for l in lut.iter_mut() {
         *l = 255 - *l;
     }
-    apply_lut(image, &lut)
+    apply_monotone_lut(image, &lut, smin, smax)
 }
 
 /// Parameters of [`iterative_threshold`] (the paper's sweep by default).

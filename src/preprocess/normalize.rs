@@ -79,5 +79,108 @@ pub fn min_max_normalize(image: &GrayImage, params: &NormalizeParams) -> Result<
     }
     let (smin, smax) = min_max(image.as_raw());
     let lut = normalize_lut(smin, smax, params.alpha, params.beta);
-    Ok(super::apply_lut(image, &lut))
+    Ok(apply_monotone_lut(image, &lut, smin, smax))
+}
+
+/// A 16-bit form of the table on `smin..=smax`: with `d = v − smin`,
+/// `lut[v] == (d·ah + ((d·al) >> 16) + bh) >> t` (all products and sums in 16-bit lanes: `pmullw`,
+/// `pmulhuw`), i.e. an affine map with a 16+t-bit slope `ah·2^16 + al`. Found by search around the
+/// table's slope and then checked against the table for every value in the range; `None` when
+/// there is none (exact ties or saturation can prevent it).
+pub(crate) fn affine_form(lut: &[u8; 256], smin: u8, smax: u8) -> Option<AffineForm> {
+    let span = i64::from(smax - smin);
+    let want = |d: i64| i64::from(lut[(i64::from(smin) + d) as usize]);
+    let slope = if span == 0 {
+        0.0
+    } else {
+        (want(span) - want(0)) as f64 / span as f64
+    };
+    for t in (0..=8u32).rev() {
+        let centre = (slope * (1u64 << (16 + t)) as f64).round() as i64;
+        for a in (centre - 4).max(0)..=centre + 4 {
+            let (ah, al) = (a >> 16, a & 0xFFFF);
+            if ah * span > 65535 {
+                continue;
+            }
+            let g = |d: i64| d * ah + ((d * al) >> 16);
+            let lo = (0..=span).map(|d| (want(d) << t) - g(d)).max()?;
+            let hi = (0..=span).map(|d| ((want(d) + 1) << t) - 1 - g(d)).min()?;
+            if lo >= 0 && lo <= hi && g(span) + lo <= 65535 {
+                return Some(AffineForm {
+                    ah: ah as u16,
+                    al: al as u16,
+                    bh: lo as u16,
+                    t,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// See [`affine_form`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AffineForm {
+    ah: u16,
+    al: u16,
+    bh: u16,
+    t: u32,
+}
+
+impl AffineForm {
+    #[inline(always)]
+    fn apply(self, d: u16) -> u8 {
+        let hi = ((u32::from(d) * u32::from(self.al)) >> 16) as u16;
+        (d.wrapping_mul(self.ah)
+            .wrapping_add(hi)
+            .wrapping_add(self.bh)
+            >> self.t) as u8
+    }
+}
+
+/// Applies a table known to be used only on values in `smin..=smax`: through an exact 16-bit
+/// affine form when there is one (vectorises), through the table otherwise.
+pub(crate) fn apply_monotone_lut(
+    image: &GrayImage,
+    lut: &[u8; 256],
+    smin: u8,
+    smax: u8,
+) -> GrayImage {
+    if let Some(f) = affine_form(lut, smin, smax) {
+        return super::map_pixels(image, |v| f.apply(u16::from(v.wrapping_sub(smin))));
+    }
+    // A decreasing table (normalise then invert): the form of its complement, complemented.
+    let mut complement = *lut;
+    for c in complement.iter_mut() {
+        *c = 255 - *c;
+    }
+    if let Some(f) = affine_form(&complement, smin, smax) {
+        return super::map_pixels(image, |v| 255 - f.apply(u16::from(v.wrapping_sub(smin))));
+    }
+    super::apply_lut(image, lut)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn affine_form_reproduces_the_table_when_found() {
+        let mut found = 0;
+        for smin in (0..=255u8).step_by(7) {
+            for smax in (smin..=255u8).step_by(5) {
+                for (alpha, beta) in [(0.0, 255.0), (10.0, 200.0), (0.0, 1.0), (255.0, 0.0)] {
+                    let lut = normalize_lut(smin, smax, alpha, beta);
+                    if let Some(f) = affine_form(&lut, smin, smax) {
+                        found += 1;
+                        for v in smin..=smax {
+                            assert_eq!(f.apply(u16::from(v - smin)), lut[usize::from(v)]);
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("affine forms found: {found}");
+        assert!(found > 1000, "{found}");
+    }
 }
