@@ -296,6 +296,9 @@ pub(crate) fn box_filter_rows(
     } else if area <= 256 {
         let (dd, ds) = fixed_point(area as usize);
         let scale = match mulhi_multiplier(area as usize) {
+            Some((m, k)) if kw == 3 && kh == 3 => {
+                return run_3x3(src, border, (dd as u16, m, k), out, post);
+            }
             Some((m, k)) if kh <= 8 && kh <= src.height() as usize => {
                 return run_direct(src, kw, kh, border, (dd as u16, m, k), out, post);
             }
@@ -436,6 +439,49 @@ fn direct_mulhi<const KH: usize>(rows: [&[u16]; KH], out: &mut [u8], dd: u16, m:
         }
         let q = ((u32::from(s) * m) >> 16) as u16;
         *o = (q >> k) as u8;
+    }
+}
+
+/// The 3×3 path: sum the three source rows first (bytes to 16 bits), pad that row by the border
+/// rule, sum three neighbours, divide with the high-half multiply. Same sums as the separable
+/// order (addition of integers), fewer instructions per pixel.
+fn run_3x3(
+    src: &GrayImage,
+    border: Border,
+    (dd, m, k): (u16, u16, u32),
+    out: &mut Vec<u8>,
+    mut post: impl FnMut(usize, &mut [u8]),
+) {
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    let px = src.as_raw();
+    let (xl, xr) = (
+        border_interpolate(-1, w as i64, border),
+        border_interpolate(w as i64, w as i64, border),
+    );
+    let mut v = vec![0u16; w + 2];
+    let mut line = vec![0u8; w];
+    let m = u32::from(m);
+    for y in 0..h {
+        let yi = |d: i64| border_interpolate(y as i64 + d, h as i64, border);
+        let (a, b, c) = (
+            &px[yi(-1) * w..][..w],
+            &px[yi(0) * w..][..w],
+            &px[yi(1) * w..][..w],
+        );
+        for (((o, &p0), &p1), &p2) in v[1..=w].iter_mut().zip(a).zip(b).zip(c) {
+            *o = u16::from(p0) + u16::from(p1) + u16::from(p2);
+        }
+        v[0] = v[1 + xl];
+        v[w + 1] = v[1 + xr];
+        let (v0, v1, v2) = (&v[..w], &v[1..w + 1], &v[2..w + 2]);
+        for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
+            let s = (s0 + s1 + s2).wrapping_add(dd);
+            let q = ((u32::from(s) * m) >> 16) as u16;
+            *o = (q >> k) as u8;
+        }
+        out.extend_from_slice(&line);
+        let start = out.len() - w;
+        post(y, &mut out[start..]);
     }
 }
 
