@@ -9,9 +9,10 @@ tools/oracle/regen.sh has created it):
     tools/oracle/.venv/bin/python tools/bench/preprocess_vs_opencv.py [--no-cargo] [--rounds N]
 
 --no-cargo reads the last criterion results instead of running `cargo bench`. seamark runs with
-RAYON_NUM_THREADS=1 and OpenCV with cv2.setNumThreads(1). Times are medians. The host is shared,
-so the script interleaves: OpenCV is timed before and after `cargo bench` and the faster of the
-two medians is kept.
+RAYON_NUM_THREADS=1 and OpenCV with cv2.setNumThreads(1). Two statistics per side: the median
+(criterion's median estimate; OpenCV's median over about a second of calls) and the best (fastest
+criterion sample per iteration; fastest single OpenCV call), which is the steadier number on a
+shared, loaded host. OpenCV is timed before and after `cargo bench`; the faster result is kept.
 """
 
 import argparse
@@ -73,8 +74,18 @@ def time_opencv(ops, budget=1.0):
             t0 = time.perf_counter()
             f()
             ts.append(time.perf_counter() - t0)
-        out[key] = float(np.median(ts))
+        out[key] = (float(np.median(ts)), float(np.min(ts)))
     return out
+
+
+def criterion(key):
+    base = os.path.join(CRITERION, key, "new")
+    with open(os.path.join(base, "estimates.json")) as f:
+        median = json.load(f)["median"]["point_estimate"] / 1e9
+    with open(os.path.join(base, "sample.json")) as f:
+        s = json.load(f)
+    best = min(t / n for t, n in zip(s["times"], s["iters"])) / 1e9
+    return median, best
 
 
 def main():
@@ -92,16 +103,16 @@ def main():
         subprocess.run(["cargo", "bench", "--bench", "preprocess"], cwd=ROOT, env=env, check=True,
                        stdout=sys.stderr)
     after = time_opencv(ops)
-    print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; medians; "
+    print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; "
           f"ratio = seamark / OpenCV (< 1: seamark faster)\n")
-    print("| operation | seamark (ms) | OpenCV (ms) | ratio |")
-    print("| --- | ---: | ---: | ---: |")
+    print("| operation | seamark median (ms) | OpenCV median (ms) | ratio | seamark best (ms) | OpenCV best (ms) | ratio |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for key, (label, _) in ops.items():
-        path = os.path.join(CRITERION, key, "new", "estimates.json")
-        with open(path) as f:
-            ours = json.load(f)["median"]["point_estimate"] / 1e9
-        cv = min(before[key], after[key])
-        print(f"| {label} | {ours * 1e3:.3f} | {cv * 1e3:.3f} | {ours / cv:.2f} |")
+        ours_med, ours_best = criterion(key)
+        cv_med = min(before[key][0], after[key][0])
+        cv_best = min(before[key][1], after[key][1])
+        print(f"| {label} | {ours_med * 1e3:.3f} | {cv_med * 1e3:.3f} | {ours_med / cv_med:.2f} "
+              f"| {ours_best * 1e3:.3f} | {cv_best * 1e3:.3f} | {ours_best / cv_best:.2f} |")
 
 
 if __name__ == "__main__":
