@@ -459,7 +459,6 @@ fn run_3x3(
         border_interpolate(w as i64, w as i64, border),
     );
     let mut v = vec![0u16; w + 2];
-    let mut line = vec![0u8; w];
     let m = u32::from(m);
     for y in 0..h {
         let yi = |d: i64| border_interpolate(y as i64 + d, h as i64, border);
@@ -474,14 +473,15 @@ fn run_3x3(
         v[0] = v[1 + xl];
         v[w + 1] = v[1 + xr];
         let (v0, v1, v2) = (&v[..w], &v[1..w + 1], &v[2..w + 2]);
+        let start = out.len();
+        out.resize(start + w, 0);
+        let line = &mut out[start..];
         for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
             let s = (s0 + s1 + s2).wrapping_add(dd);
             let q = ((u32::from(s) * m) >> 16) as u16;
             *o = (q >> k) as u8;
         }
-        out.extend_from_slice(&line);
-        let start = out.len() - w;
-        post(y, &mut out[start..]);
+        post(y, line);
     }
 }
 
@@ -501,7 +501,6 @@ fn run_direct(
     let mut padder = RowPadder::new(src.as_raw(), w, kw, border);
     let src_row = |k: usize| border_interpolate(k as i64 - ay as i64, h as i64, border);
     let mut ring = vec![0u16; kh * w];
-    let mut row_buf = vec![0u8; w];
     for kv in 0..kh - 1 {
         let sl = kv % kh;
         padder.sums(src_row(kv), kw, border, &mut ring[sl * w..(sl + 1) * w]);
@@ -511,18 +510,19 @@ fn run_direct(
         let sn = k_new % kh;
         padder.sums(src_row(k_new), kw, border, &mut ring[sn * w..(sn + 1) * w]);
         let rows: Vec<&[u16]> = ring.chunks_exact(w).collect();
+        let start = out.len();
+        out.resize(start + w, 0);
+        let line = &mut out[start..];
         macro_rules! go {
             ($($n:literal),*) => {
                 match kh {
-                    $($n => direct_mulhi::<$n>(std::array::from_fn(|j| rows[j]), &mut row_buf, dd, m, k),)*
+                    $($n => direct_mulhi::<$n>(std::array::from_fn(|j| rows[j]), line, dd, m, k),)*
                     _ => unreachable!("kh ≤ 8 checked by the caller"),
                 }
             };
         }
         go!(1, 2, 3, 4, 5, 6, 7, 8);
-        out.extend_from_slice(&row_buf);
-        let start = out.len() - w;
-        post(y, &mut out[start..]);
+        post(y, line);
     }
 }
 
@@ -560,7 +560,6 @@ fn run<A: ToSum>(
             *a = a.wadd(v);
         }
     }
-    let mut out_row = vec![0u8; w];
     for y in 0..h {
         let k_new = y + kh - 1;
         let sn = slot(k_new);
@@ -570,10 +569,11 @@ fn run<A: ToSum>(
         let so = slot(y);
         let new = &store[sn * w..(sn + 1) * w];
         let old = &store[so * w..(so + 1) * w];
-        combine(&mut acc, new, old, &mut out_row, scale);
-        out.extend_from_slice(&out_row);
-        let start = out.len() - w;
-        post(y, &mut out[start..]);
+        let start = out.len();
+        out.resize(start + w, 0);
+        let line = &mut out[start..];
+        combine(&mut acc, new, old, line, scale);
+        post(y, line);
     }
 }
 

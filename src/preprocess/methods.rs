@@ -180,17 +180,17 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
     counts(row_of(-1), rows[0]);
     counts(row_of(0), rows[1]);
     let mut out = Vec::with_capacity(w * h);
-    let mut line = vec![0u8; w];
     for y in 0..h {
         counts(row_of(y as i64 + 1), rows[2]);
         {
             let (r0, r1, r2) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
-            for (x, o) in line.iter_mut().enumerate() {
-                let k = u16::from(r0[x] + r1[x] + r2[x]);
+            let start = out.len();
+            out.resize(start + w, 0);
+            for (((o, &c0), &c1), &c2) in out[start..].iter_mut().zip(r0).zip(r1).zip(r2) {
+                let k = u16::from(c0 + c1 + c2);
                 *o = (k.wrapping_mul(a).wrapping_add(b) >> shift) as u8;
             }
         }
-        out.extend_from_slice(&line);
         rows.rotate_left(1);
     }
     Some(super::image_from_vec(src.width(), src.height(), out))
