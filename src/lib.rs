@@ -14,6 +14,7 @@
 pub mod annotate;
 pub mod bits;
 pub mod contours;
+pub mod decode;
 pub mod detection;
 pub mod dictionary;
 mod error;
@@ -23,6 +24,7 @@ pub mod method;
 pub mod params;
 pub mod polygon;
 pub mod pose;
+pub mod preprocess;
 pub mod pyramid;
 pub mod refine;
 pub mod warp;

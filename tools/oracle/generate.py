@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, detect, dictionaries, pose, random_images, refine
+from seamark_oracle import bits, contours, corpus, detect, dictionaries, pose, preprocess, random_images, refine
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -18,6 +18,7 @@ STAGES = {
     "refine": refine.export,
     "contours": contours.export,
     "bits": bits.export,
+    "preprocess": preprocess.export,
 }
 
 
