@@ -13,9 +13,11 @@
 
 pub mod annotate;
 pub mod bits;
+pub mod candidates;
 pub mod contours;
 pub mod decode;
 pub mod detection;
+pub mod detector;
 pub mod dictionary;
 mod error;
 pub mod filestorage;
@@ -31,6 +33,7 @@ pub mod warp;
 pub mod y4m;
 
 pub use detection::{Detection, Marker};
+pub use detector::{Detector, IterativeResult};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
 pub use geometry::{Point, Point2f};

@@ -104,6 +104,23 @@ pub fn iterative_threshold<'a>(
     })
 }
 
+/// One step of the sweep: `blur(threshold(src, t, 255, THRESH_BINARY_INV), Size(3, 3))`, the
+/// same bytes as [`iterative_threshold`] yields for `t` (for callers that process thresholds
+/// independently, e.g. in parallel).
+pub fn inverse_threshold_blur(image: &GrayImage, t: u8) -> GrayImage {
+    sweep_step(image, t, &BlurParams::default())
+}
+
+fn sweep_step(image: &GrayImage, t: u8, b: &BlurParams) -> GrayImage {
+    if (b.kernel_width, b.kernel_height) == (3, 3) {
+        if let Some(img) = inverse_threshold_blur3(image, t) {
+            return img;
+        }
+    }
+    let binary = threshold_at(image, i32::from(t), true);
+    box_blur(&binary, b).unwrap_or(binary)
+}
+
 /// Iterator returned by [`iterative_threshold`].
 #[derive(Debug, Clone)]
 pub struct IterativeThreshold<'a> {
@@ -120,15 +137,7 @@ impl Iterator for IterativeThreshold<'_> {
         self.next = t
             .checked_add(self.params.step)
             .filter(|&n| n <= self.params.end);
-        let b = self.params.blur;
-        if (b.kernel_width, b.kernel_height) == (3, 3) {
-            if let Some(img) = inverse_threshold_blur3(self.image, t) {
-                return Some((t, img));
-            }
-        }
-        let binary = threshold_at(self.image, i32::from(t), true);
-        let blurred = box_blur(&binary, &b).unwrap_or(binary);
-        Some((t, blurred))
+        Some((t, sweep_step(self.image, t, &self.params.blur)))
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {

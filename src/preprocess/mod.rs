@@ -35,8 +35,8 @@ pub use clahe::{ClaheParams, clahe};
 pub use gray::{bgr_to_gray, rgb_to_gray, to_gray};
 pub use invert::invert;
 pub use methods::{
-    IterativeThreshold, IterativeThresholdParams, MethodClaheParams, iterative_threshold,
-    method_clahe, method_normalize,
+    IterativeThreshold, IterativeThresholdParams, MethodClaheParams, inverse_threshold_blur,
+    iterative_threshold, method_clahe, method_normalize,
 };
 pub use normalize::{NormalizeParams, min_max_normalize};
 pub use otsu::{OtsuParams, otsu, otsu_level};

@@ -1,0 +1,400 @@
+//! The marker detector: composes the pipeline stages exactly as OpenCV 4.14's
+//! `cv::aruco::ArucoDetector::detectMarkers` (objdetect/src/aruco/aruco_detector.cpp) does, and
+//! applies the seed paper's pre-processing [`Method`]s before it.
+//!
+//! Stages: adaptive threshold at each window size → contours → quadrilateral candidates
+//! ([`candidates`]) → grouping across scales → bit extraction and identification ([`bits`]) →
+//! corner refinement ([`refine`]); with `useAruco3Detection` the candidates are searched on a
+//! downscaled image and decoded and refined on an image pyramid ([`pyramid`]).
+
+use crate::bits::{self, BitParams};
+use crate::candidates::{self, Candidate, GroupParams, QuadFilter, SelectedCandidate};
+use crate::detection::{Detection, Marker};
+use crate::method::{self, Method, Select};
+use crate::params::{CornerRefineMethod, DetectorParameters};
+use crate::preprocess::{self, AdaptiveThresholdParams};
+use crate::pyramid;
+use crate::refine::{self, SubpixParams};
+use crate::{Dictionary, Error};
+use image::GrayImage;
+
+/// Maps `f` over `items`, in parallel with the `parallel` feature; results keep input order.
+fn par_map<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync + Send) -> Vec<R> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items.into_par_iter().map(f).collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        items.into_iter().map(f).collect()
+    }
+}
+
+/// A marker detector for one dictionary and parameter set.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    dictionary: Dictionary,
+    params: DetectorParameters,
+    method: Method,
+    select: Select,
+}
+
+impl Detector {
+    /// A detector with OpenCV's `DetectorParameters` `params`; they are validated here (OpenCV
+    /// asserts the same conditions when it detects).
+    pub fn new(dictionary: &Dictionary, params: DetectorParameters) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(Detector {
+            dictionary: dictionary.clone(),
+            params,
+            method: Method::None,
+            select: Select::First,
+        })
+    }
+
+    /// The same detector with a pre-processing method (and, for [`Method::Iterative`], the
+    /// threshold selection rule).
+    pub fn with_method(mut self, method: Method, select: Select) -> Self {
+        self.method = method;
+        self.select = select;
+        self
+    }
+
+    /// The dictionary.
+    pub fn dictionary(&self) -> &Dictionary {
+        &self.dictionary
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &DetectorParameters {
+        &self.params
+    }
+
+    /// The pre-processing method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Applies the pre-processing method, then detects markers.
+    pub fn detect(&self, gray: &GrayImage) -> Result<Detection, Error> {
+        match self.method {
+            Method::None => self.detect_markers(gray),
+            Method::Clahe => {
+                let pre =
+                    preprocess::method_clahe(gray, &preprocess::MethodClaheParams::default())?;
+                self.detect_markers(&pre)
+            }
+            Method::Normalize => self.detect_markers(&preprocess::method_normalize(gray)),
+            Method::Iterative => Ok(self.detect_iterative(gray)?.detection),
+        }
+    }
+
+    /// The iterative method with every threshold's result: for t = 0, 5, …, 255, inverse binary
+    /// threshold at t, 3×3 box blur, detect; the chosen t per [`Select`].
+    pub fn detect_iterative(&self, gray: &GrayImage) -> Result<IterativeResult, Error> {
+        let thresholds: Vec<u8> = method::ITERATIVE_THRESHOLDS.to_vec();
+        let runs = par_map(thresholds.clone(), |t| self.detect_at_threshold(gray, t));
+        let runs: Vec<Detection> = runs.into_iter().collect::<Result<_, _>>()?;
+        let counts: Vec<usize> = runs.iter().map(|d| d.markers.len()).collect();
+        let index = method::select_index(&counts, self.select).unwrap_or(0);
+        let mut detection = runs[index].clone();
+        detection.threshold = Some(thresholds[index]);
+        Ok(IterativeResult {
+            thresholds,
+            counts,
+            runs,
+            index,
+            detection,
+        })
+    }
+
+    fn detect_at_threshold(&self, gray: &GrayImage, t: u8) -> Result<Detection, Error> {
+        let blurred = preprocess::inverse_threshold_blur(gray, t);
+        // A constant image: every adaptive-threshold mean equals the pixel, so with C >= 1
+        // (`src - mean > -C` never holds for BINARY_INV) no pixel is foreground, no contour, no
+        // candidate: exactly OpenCV's (empty) result without running the pipeline.
+        if is_constant(&blurred)
+            && self.params.adaptive_thresh_constant >= 1.0
+            && !self.params.use_aruco3_detection
+        {
+            return Ok(Detection::default());
+        }
+        self.detect_markers(&blurred)
+    }
+
+    /// `ArucoDetector::detectMarkers` on `gray` as it is (no pre-processing method).
+    pub fn detect_markers(&self, gray: &GrayImage) -> Result<Detection, Error> {
+        if gray.width() == 0 || gray.height() == 0 {
+            return Err(Error::InvalidArgument("the image is empty".into()));
+        }
+        let mut p = self.params.clone();
+        // detectMarkers' own adjustments of its parameters.
+        if !p.use_aruco3_detection {
+            p.min_marker_length_ratio_original_img = 0.0;
+            p.min_side_length_canonical_img = 0;
+        } else {
+            // Aruco3 always refines with cornerSubPix on the pyramid.
+            p.corner_refinement_method = CornerRefineMethod::Subpix;
+        }
+        let n = self.dictionary.marker_size();
+
+        // Aruco3: segmentation image and pyramid.
+        let (segmentation, pyramid, plan) = if p.use_aruco3_detection {
+            let plan = pyramid::aruco3_plan(
+                gray.width(),
+                gray.height(),
+                p.min_side_length_canonical_img,
+                p.min_marker_length_ratio_original_img,
+            )?;
+            if plan.num_levels < 0 {
+                return Err(Error::InvalidArgument(format!(
+                    "Aruco3 needs an image of at least (minSideLengthCanonicalImg/2)² pixels to build its pyramid ({}x{} gives {} levels)",
+                    gray.width(),
+                    gray.height(),
+                    plan.num_levels
+                )));
+            }
+            let levels = pyramid::build_pyramid(gray, plan.num_levels as usize)?;
+            let seg = if plan.fxfy != 1.0 {
+                let (w, h) = plan.segmentation_size;
+                Some(pyramid::resize_linear(gray, w, h)?)
+            } else {
+                None
+            };
+            (seg, levels, Some(plan))
+        } else {
+            (None, Vec::new(), None)
+        };
+        let grey = segmentation.as_ref().unwrap_or(gray);
+
+        // Candidates at each adaptive-threshold scale, joined in scale order.
+        let n_scales = ((p.adaptive_thresh_win_size_max - p.adaptive_thresh_win_size_min)
+            / p.adaptive_thresh_win_size_step
+            + 1) as usize;
+        let filter = QuadFilter {
+            min_perimeter_rate: p.min_marker_perimeter_rate,
+            max_perimeter_rate: p.max_marker_perimeter_rate,
+            accuracy_rate: p.polygonal_approx_accuracy_rate,
+            min_corner_distance_rate: p.min_corner_distance_rate,
+            min_size: p.min_side_length_canonical_img,
+        };
+        let scales: Vec<i32> = (0..n_scales)
+            .map(|i| p.adaptive_thresh_win_size_min + i as i32 * p.adaptive_thresh_win_size_step)
+            .collect();
+        let per_scale = par_map(scales, |win| -> Result<Vec<Candidate>, Error> {
+            // _threshold: an even window is made odd.
+            let win = if win % 2 == 0 { win + 1 } else { win };
+            let thresh = preprocess::adaptive_threshold(
+                grey,
+                &AdaptiveThresholdParams {
+                    block_size: win as u32,
+                    c: p.adaptive_thresh_constant,
+                    inverse: true,
+                },
+            )?;
+            candidates::find_quads(&thresh, &filter)
+        });
+        let mut all = Vec::new();
+        for c in per_scale {
+            all.extend(c?);
+        }
+        for c in &mut all {
+            candidates::reorder_corners(&mut c.corners);
+        }
+
+        // Grouping (filterTooCloseCandidates) on the segmentation image's size.
+        let group = GroupParams {
+            min_marker_distance_rate: p.min_marker_distance_rate,
+            min_distance_to_border: p.min_distance_to_border,
+            min_group_distance: p.min_group_distance,
+            marker_border_bits: p.marker_border_bits,
+            detect_inverted_marker: p.detect_inverted_marker,
+        };
+        let mut selected =
+            candidates::group_candidates(all, (grey.width(), grey.height()), n, &group);
+
+        // Identification.
+        let bit_params = BitParams {
+            marker_border_bits: p.marker_border_bits as u32,
+            perspective_remove_pixel_per_cell: p.perspective_remove_pixel_per_cell as u32,
+            perspective_remove_ignored_margin_per_cell: p
+                .perspective_remove_ignored_margin_per_cell,
+            min_otsu_std_dev: p.min_otsu_std_dev,
+            max_erroneous_bits_in_border_rate: p.max_erroneous_bits_in_border_rate,
+            valid_bit_id_threshold: p.valid_bit_id_threshold,
+            error_correction_rate: p.error_correction_rate,
+            detect_inverted_marker: p.detect_inverted_marker,
+        };
+        let level_widths: Vec<u32> = pyramid.iter().map(|l| l.width()).collect();
+        let identified = identify_candidates(&mut selected, |corners, contour_len| {
+            let (img, scale) = if p.use_aruco3_detection {
+                let level = pyramid::optimal_pyramid_level(
+                    &level_widths,
+                    grey.width(),
+                    contour_len as i32,
+                    p.min_side_length_canonical_img * 4,
+                );
+                let img = &pyramid[level];
+                (img, img.width() as f32 / grey.width() as f32)
+            } else {
+                (grey, 1.0f32)
+            };
+            bits::identify_candidate(img, corners, &self.dictionary, &bit_params, scale)
+        })?;
+
+        let mut markers: Vec<(u32, [[f32; 2]; 4], usize)> = Vec::new();
+        let mut rejected = Vec::new();
+        for (i, result) in identified.into_iter().enumerate() {
+            match result {
+                Some(id) => markers.push((id.id as u32, id.corners, i)),
+                None => rejected.push(selected[i].candidate.corners),
+            }
+        }
+
+        // Corner refinement.
+        match p.corner_refinement_method {
+            CornerRefineMethod::Subpix => {
+                let sp = SubpixParams {
+                    corner_refinement_win_size: p.corner_refinement_win_size,
+                    relative_corner_refinment_win_size: p.relative_corner_refinment_win_size,
+                    corner_refinement_max_iterations: p.corner_refinement_max_iterations,
+                    corner_refinement_min_accuracy: p.corner_refinement_min_accuracy,
+                    marker_border_bits: p.marker_border_bits,
+                };
+                let refined = par_map(
+                    markers.iter().map(|m| m.1).collect(),
+                    |mut c| -> Result<_, Error> {
+                        if let Some(plan) = &plan {
+                            let closest = plan.closest_level.max(0) as usize;
+                            let scale_init = pyramid[closest.min(pyramid.len() - 1)].width() as f32
+                                / grey.width() as f32;
+                            refine::refine_marker_subpix_pyramid(
+                                &pyramid, closest, scale_init, &mut c, &sp,
+                            )?;
+                        } else {
+                            refine::refine_marker_subpix(grey, &mut c, n as i32, &sp)?;
+                        }
+                        Ok(c)
+                    },
+                );
+                for (m, c) in markers.iter_mut().zip(refined) {
+                    m.1 = c?;
+                }
+            }
+            CornerRefineMethod::Contour => {
+                let refined = par_map(
+                    markers.iter().map(|m| (m.1, m.2)).collect(),
+                    |(mut c, i)| -> Result<_, Error> {
+                        refine::refine_candidate_lines(&selected[i].candidate.contour, &mut c)?;
+                        Ok(c)
+                    },
+                );
+                for (m, c) in markers.iter_mut().zip(refined) {
+                    m.1 = c?;
+                }
+            }
+            CornerRefineMethod::None => {}
+        }
+        Ok(Detection {
+            markers: markers
+                .into_iter()
+                .map(|(id, corners, _)| Marker { id, corners })
+                .collect(),
+            rejected,
+            threshold: None,
+        })
+    }
+}
+
+/// The iterative method's per-threshold results.
+#[derive(Debug, Clone)]
+pub struct IterativeResult {
+    /// The thresholds tried: 0, 5, …, 255.
+    pub thresholds: Vec<u8>,
+    /// Markers found at each threshold.
+    pub counts: Vec<usize>,
+    /// The detection at each threshold.
+    pub runs: Vec<Detection>,
+    /// Index of the chosen threshold.
+    pub index: usize,
+    /// The chosen detection, with its `threshold` set.
+    pub detection: Detection,
+}
+
+fn is_constant(image: &GrayImage) -> bool {
+    let raw = image.as_raw();
+    raw.first().is_none_or(|&v| raw.iter().all(|&x| x == v))
+}
+
+/// `identifyCandidates`: candidates are decoded depth level by depth level (innermost first);
+/// when a candidate decodes, its enclosing candidates are counted as visited, and decoding stops
+/// as soon as every candidate is decoded or visited, so the outlines around a found marker are
+/// usually not decoded (they are reported as rejected). A candidate that does not decode is
+/// retried with its group's alternative outlines; the first that decodes replaces it.
+///
+/// `decode(corners, contour_len)` decodes one outline, `contour_len` being the length of the
+/// selected candidate's contour (also for its alternatives). Returns per selected candidate the
+/// identified marker (corners already rotated to the marker's top-left) or `None`.
+fn identify_candidates(
+    selected: &mut [SelectedCandidate],
+    decode: impl Fn(&[[f32; 2]; 4], usize) -> Result<Option<bits::Identified>, Error> + Sync + Send,
+) -> Result<Vec<Option<bits::Identified>>, Error> {
+    let n = selected.len();
+    let max_depth = selected.iter().map(|c| c.depth).max().unwrap_or(0);
+    let mut depths: Vec<Vec<usize>> = vec![Vec::new(); max_depth + 1];
+    for (i, c) in selected.iter().enumerate() {
+        depths[c.depth].push(i);
+    }
+    let mut result: Vec<Option<bits::Identified>> = vec![None; n];
+    let mut was = vec![false; n];
+    let mut counter = 0usize;
+    let mut depth = 0usize;
+    while counter < n && depth <= max_depth {
+        let level = &depths[depth];
+        let decoded = {
+            let sel: &[SelectedCandidate] = selected;
+            par_map(
+                level.clone(),
+                |v| -> Result<(Option<bits::Identified>, Option<usize>), Error> {
+                    let c = &sel[v];
+                    // The image (Aruco3 pyramid level) is chosen from the candidate's own contour and
+                    // kept for its alternatives, as OpenCV does.
+                    let len = c.candidate.contour.len();
+                    if let Some(found) = decode(&c.candidate.corners, len)? {
+                        return Ok((Some(found), None));
+                    }
+                    for (k, alt) in c.close.iter().enumerate() {
+                        if let Some(found) = decode(&alt.corners, len)? {
+                            return Ok((Some(found), Some(k)));
+                        }
+                    }
+                    Ok((None, None))
+                },
+            )
+        };
+        for (&v, d) in level.iter().zip(decoded) {
+            let (found, alternative) = d?;
+            was[v] = true;
+            if let Some(k) = alternative {
+                selected[v].candidate = selected[v].close[k].clone();
+            }
+            result[v] = found;
+        }
+        for &v in level {
+            if result[v].is_some() {
+                let mut parent = selected[v].parent;
+                while let Some(p) = parent {
+                    if !was[p] {
+                        was[p] = true;
+                        counter += 1;
+                    }
+                    parent = selected[p].parent;
+                }
+            }
+            counter += 1;
+        }
+        depth += 1;
+    }
+    Ok(result)
+}
