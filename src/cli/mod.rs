@@ -4,26 +4,19 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod detect;
 mod dictionaries;
 mod preprocess;
 
-// The batch machinery of `seamark detect` (issue 6). Not called from a subcommand yet: the
-// `detect` command wires it in (see batch.rs), so dead-code warnings are silenced until then.
-#[allow(dead_code)]
+// The batch machinery behind `seamark detect` (issue 6).
 pub mod atomic;
-#[allow(dead_code)]
 pub mod batch;
 #[cfg(test)]
 mod batch_tests;
-#[allow(dead_code)]
 pub mod inputs;
-#[allow(dead_code)]
 pub mod output;
-#[allow(dead_code)]
 pub mod pipeline;
-#[allow(dead_code)]
 pub mod progress;
-#[allow(dead_code)]
 pub mod summary;
 #[cfg(test)]
 mod testutil;
@@ -39,6 +32,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Detect markers (and their poses) in images, directories and y4m video streams; one JSON
+    /// line (or CSV rows) per image or frame.
+    Detect(Box<detect::Args>),
     /// List the predefined dictionaries (OpenCV name, short name, marker size, markers,
     /// correction bits), or print one dictionary's markers.
     Dictionaries(dictionaries::Args),
@@ -81,6 +77,7 @@ impl From<std::io::Error> for CliError {
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Detect(args) => detect::run(*args),
         Command::Dictionaries(args) => dictionaries::run(args),
         Command::Preprocess(args) => preprocess::run(args),
     };

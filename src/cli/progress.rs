@@ -5,6 +5,7 @@
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use std::fmt;
+#[cfg(test)]
 use std::io::IsTerminal;
 use std::time::Duration;
 
@@ -22,6 +23,7 @@ pub struct Progress {
 impl Progress {
     /// A bar for `total` items (`None`: unknown, e.g. a stream), on stderr if it is a terminal
     /// and `quiet` is false.
+    #[cfg(test)]
     pub fn new(total: Option<u64>, quiet: bool) -> Self {
         if !should_show(quiet, std::io::stderr().is_terminal()) {
             return Self::hidden();
@@ -59,6 +61,7 @@ impl Progress {
     }
 
     /// Whether a bar is shown.
+    #[cfg(test)]
     pub fn is_visible(&self) -> bool {
         self.bar.is_some()
     }
@@ -70,6 +73,7 @@ impl Progress {
         }
     }
 
+    #[cfg(test)]
     /// Items counted so far (0 without a bar).
     pub fn position(&self) -> u64 {
         self.bar.as_ref().map_or(0, ProgressBar::position)

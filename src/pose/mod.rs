@@ -18,12 +18,14 @@
 pub mod camera;
 pub mod camera_file;
 pub mod ippe;
+pub mod marker;
 pub mod pnp;
 pub mod rotation;
 
 pub use camera::{Camera, Distortion, ImagePoint, ImageSizeCheck, IntrinsicsSource};
 pub use camera_file::{ExifIntrinsics, intrinsics_from_exif, parse_camera_file};
 pub use ippe::{IppeSolution, solve_ippe, solve_ippe_square, square_object_points};
+pub use marker::{MarkerPose, PoseMethod, axes_points, marker_pose};
 pub use pnp::{refine_gauss_newton, solve_pnp_iterative, solve_pnp_refine};
 
 use rotation::{Mat3, mat_vec, quaternion_from_matrix, rodrigues_to_matrix, transpose};
