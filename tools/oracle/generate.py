@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, detect, dictionaries, pose, preprocess, random_images, refine
+from seamark_oracle import bits, contours, corpus, detect, dictionaries, pose, preprocess, random_images, refine, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -19,6 +19,7 @@ STAGES = {
     "contours": contours.export,
     "bits": bits.export,
     "preprocess": preprocess.export,
+    "samples": samples.export,
 }
 
 
