@@ -70,6 +70,17 @@ struct MarkerCase {
     truth: Truth,
 }
 
+/// A marker OpenCV's detector found in a fixture (golden/pose/detections.json).
+#[derive(Deserialize)]
+struct DetectionCase {
+    name: String,
+    camera: Cam,
+    marker_length: f64,
+    corners: Vec<[f64; 2]>,
+    ippe_square: Vec<Sol>,
+    iterative: Vec<Sol>,
+}
+
 #[derive(Deserialize)]
 struct PointsCase {
     name: String,
@@ -234,6 +245,64 @@ fn ippe_square_matches_opencv() {
         }
     }
     report("IPPE_SQUARE", cases.len(), &worst, &failures);
+}
+
+/// The poses `seamark detect --camera ... --marker-length ...` reports, for every marker OpenCV
+/// detected in the fixtures: `pose::marker_pose` against solvePnPGeneric on the same corners.
+#[test]
+fn poses_of_fixture_detections_match_opencv() {
+    let cases: Vec<DetectionCase> = load("detections.json");
+    assert!(cases.len() >= 400, "only {} detected markers", cases.len());
+    let (mut worst_ippe, mut worst_it, mut failures) =
+        (Worst::default(), Worst::default(), Vec::new());
+    for c in &cases {
+        let camera = c.camera.camera();
+        let corners = f32_points(&c.corners);
+        let corners: [[f32; 2]; 4] = [corners[0], corners[1], corners[2], corners[3]];
+        match seamark::pose::marker_pose(
+            &camera,
+            c.marker_length,
+            &corners,
+            seamark::pose::PoseMethod::Ippe,
+        ) {
+            Ok(p) => {
+                let s = seamark::pose::IppeSolution {
+                    solutions: [
+                        p.solution,
+                        p.alternative.expect("IPPE gives both solutions"),
+                    ],
+                    ambiguity: p.ambiguity.expect("IPPE gives the ambiguity"),
+                };
+                failures.extend(worst_ippe.compare_ippe(&c.name, &s, &c.ippe_square, 1e-6));
+            }
+            Err(e) => failures.push(format!("{}: {e}", c.name)),
+        }
+        match seamark::pose::marker_pose(
+            &camera,
+            c.marker_length,
+            &corners,
+            seamark::pose::PoseMethod::Iterative,
+        ) {
+            Ok(p) => {
+                if let Err(e) = worst_it.compare(&c.name, &p.solution, &c.iterative[0], 1e-5) {
+                    failures.push(e);
+                }
+            }
+            Err(e) => failures.push(format!("{}: {e}", c.name)),
+        }
+    }
+    report(
+        "IPPE_SQUARE on fixture detections",
+        cases.len(),
+        &worst_ippe,
+        &failures,
+    );
+    report(
+        "ITERATIVE on fixture detections",
+        cases.len(),
+        &worst_it,
+        &[],
+    );
 }
 
 #[test]

@@ -399,6 +399,22 @@ def write_camera_files(rng):
             "fx": cam["fx"], "fy": cam["fy"], "cx": cam["cx"], "cy": cam["cy"],
             "dist": floats(cam["dist"]), "width": cam["width"], "height": cam["height"],
         })
+    # The camera of golden/pose/detections.json for the 1080p fixtures (used by the CLI tests).
+    w, h = 1920, 1080
+    k = np.array([[1.1 * w, 0.0, (w - 1) / 2.0], [0.0, 1.1 * w, (h - 1) / 2.0], [0.0, 0.0, 1.0]])
+    d = np.array([[-0.05, 0.01, 0.0, 0.0, 0.0]])
+    path = os.path.join(CAMERAS, "fixture_1920x1080.yml")
+    fs = cv2.FileStorage(path, cv2.FILE_STORAGE_WRITE)
+    fs.write("image_width", w)
+    fs.write("image_height", h)
+    fs.write("camera_matrix", k)
+    fs.write("distortion_coefficients", d)
+    fs.release()
+    index.append({
+        "file": "opencv/fixture_1920x1080.yml",
+        "fx": float(k[0, 0]), "fy": float(k[1, 1]), "cx": float(k[0, 2]), "cy": float(k[1, 2]),
+        "dist": floats(d), "width": w, "height": h,
+    })
     # No image size, zero distortion given as five zeros.
     cam = random_camera(rng, 0)
     path = os.path.join(CAMERAS, "no_size.yml")
@@ -414,8 +430,41 @@ def write_camera_files(rng):
     write_json(os.path.join(POSE, "camera_files.json"), index)
 
 
+def detection_cases():
+    """Poses of every marker OpenCV detected in the fixtures (golden/detect, default parameters
+    and detectInvertedMarker), for a plausible camera per image size (focal length 1.1 x the
+    larger side, principal point at the centre, mild radial distortion) and a 10 cm marker."""
+    import json
+
+    from .common import GOLDEN as G
+
+    with open(os.path.join(FIXTURES, "manifest.json")) as f:
+        names = [e["name"] for e in json.load(f)["fixtures"]]
+    cases = []
+    for name in names:
+        with open(os.path.join(G, "detect", f"{name}.json")) as f:
+            det = json.load(f)
+        w, h = det["width"], det["height"]
+        cam = {"width": w, "height": h, "fx": 1.1 * max(w, h), "fy": 1.1 * max(w, h),
+               "cx": (w - 1) / 2.0, "cy": (h - 1) / 2.0, "dist": [-0.05, 0.01, 0.0, 0.0, 0.0]}
+        seen = set()
+        for set_name in ("default", "inverted"):
+            r = det["sets"][set_name]
+            for marker_id, corners in zip(r.get("ids", []), r.get("corners", [])):
+                key = (marker_id, json.dumps(corners))
+                if key in seen:
+                    continue
+                seen.add(key)
+                rec = pose_case(cam, 0.1, np.asarray(corners, np.float32))
+                del rec["ippe"]  # the generic planar IPPE is covered by the synthetic cases
+                rec["name"] = f"{name}/{set_name}/{marker_id}"
+                cases.append(rec)
+    return cases
+
+
 def export():
     rng = np.random.default_rng(20240505)
+    write_json(os.path.join(POSE, "detections.json"), detection_cases())
     write_json(os.path.join(POSE, "markers.json"), marker_cases(rng))
     write_json(os.path.join(POSE, "faceon.json"), faceon_cases(rng))
     write_json(os.path.join(POSE, "planar.json"), planar_cases(rng))
