@@ -1,0 +1,674 @@
+//! `seamark detect` end to end: the binary against OpenCV's goldens, its flags, its errors, and
+//! the batch behaviour of issue 6 (directories with bad files, y4m streams, CSV, annotation,
+//! summaries, --jobs).
+
+mod common;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn seamark(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_seamark"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .expect("run seamark")
+}
+
+fn records(out: &Output) -> Vec<Value> {
+    String::from_utf8(out.stdout.clone())
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("bad JSON line {l}: {e}")))
+        .collect()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A fresh empty directory under the system temp dir.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("seamark-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn golden(fixture: &str) -> Value {
+    let p = common::root().join(format!("tests/fixtures/golden/detect/{fixture}.json"));
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// The record's markers equal OpenCV's (ids in order, corners as float32).
+fn assert_markers(record: &Value, want: &Value, what: &str) {
+    let got = record["markers"].as_array().unwrap();
+    let ids: Vec<u64> = got.iter().map(|m| m["id"].as_u64().unwrap()).collect();
+    let want_ids: Vec<u64> = want["ids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(ids, want_ids, "{what}: ids");
+    for (m, w) in got.iter().zip(want["corners"].as_array().unwrap()) {
+        for c in 0..4 {
+            for a in 0..2 {
+                let g = m["corners"][c][a].as_f64().unwrap() as f32;
+                let e = w[c][a].as_f64().unwrap() as f32;
+                assert_eq!(g.to_bits(), e.to_bits(), "{what}: corner {c}");
+            }
+        }
+    }
+}
+
+const PNG_FIXTURES: [(&str, &str); 3] = [
+    (
+        "tests/fixtures/images/synthetic/air_1080p_10.png",
+        "air_1080p_10",
+    ),
+    ("tests/fixtures/images/synthetic/uw_blur.png", "uw_blur"),
+    (
+        "tests/fixtures/images/synthetic/mixed_normal_inverted.png",
+        "mixed_normal_inverted",
+    ),
+];
+
+#[test]
+fn detect_flags_give_opencvs_results() {
+    for (path, name) in PNG_FIXTURES {
+        let g = golden(name);
+        let dict = g["dictionary"].as_str().unwrap();
+        let cases: [(&[&str], &str); 6] = [
+            (&[], "default"),
+            (&["--inverted"], "inverted"),
+            (&["--refine", "contour"], "contour"),
+            (&["--inverted", "--refine", "subpix"], "inverted_subpix"),
+            (
+                &[
+                    "--aruco3",
+                    "--param",
+                    "minMarkerLengthRatioOriginalImg=0.02",
+                ],
+                "aruco3_ratio002",
+            ),
+            // --params then --param: OpenCV's file lacks validBitIdThreshold, which the set has.
+            (
+                &[
+                    "--params",
+                    "tests/fixtures/params/bits_misc.yml",
+                    "--param",
+                    "validBitIdThreshold=0.4",
+                ],
+                "bits_misc",
+            ),
+        ];
+        for (flags, set) in cases {
+            let mut args = vec!["detect", "--dict", dict];
+            args.extend_from_slice(flags);
+            args.push(path);
+            let out = seamark(&args);
+            assert!(out.status.success(), "{name} {flags:?}: {}", stderr(&out));
+            let r = records(&out);
+            assert_eq!(r.len(), 1);
+            assert_eq!(
+                (r[0]["width"].as_u64(), r[0]["height"].as_u64()),
+                (g["width"].as_u64(), g["height"].as_u64())
+            );
+            assert_eq!(r[0]["method"], "none");
+            assert!(r[0]["threshold"].is_null());
+            assert_markers(&r[0], &g["sets"][set], &format!("{name} {flags:?}"));
+        }
+        // The paper's methods.
+        for (method, key) in [("clahe", "clahe"), ("normalize", "normalize")] {
+            let out = seamark(&["detect", "--dict", dict, "--method", method, path]);
+            let r = records(&out);
+            assert_eq!(r[0]["method"], method);
+            assert_markers(
+                &r[0],
+                &g["methods"][key],
+                &format!("{name} --method {method}"),
+            );
+        }
+        let it = &g["methods"]["iterative"];
+        for (select, t, key) in [
+            ("first", &it["first"], "at_first"),
+            ("middle", &it["middle"], "at_middle"),
+        ] {
+            let out = seamark(&[
+                "detect",
+                "--dict",
+                dict,
+                "--method",
+                "iterative",
+                "--select",
+                select,
+                path,
+            ]);
+            let r = records(&out);
+            assert_eq!(r[0]["method"], "iterative");
+            assert_eq!(&r[0]["threshold"], t, "{name} --select {select}");
+            assert_markers(
+                &r[0],
+                &it[key],
+                &format!("{name} --method iterative --select {select}"),
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_arguments_are_clear_errors_with_status_2() {
+    let img = PNG_FIXTURES[1].0;
+    let cases: [(&[&str], &str); 9] = [
+        (&["detect", "--dict", "8x8_50", img], "aruco_mip_36h12"),
+        (
+            &["detect", "--dict", "4x4_50", "no/such/file.png"],
+            "no/such/file.png",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--param",
+                "adaptiveThreshWinSizeMn=3",
+                img,
+            ],
+            "adaptiveThreshWinSizeMn",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--param",
+                "adaptiveThreshWinSizeMin=x",
+                img,
+            ],
+            "adaptiveThreshWinSizeMin",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--param",
+                "adaptiveThreshWinSizeMin=2",
+                img,
+            ],
+            "at least 3",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--params",
+                "tests/fixtures/cameras/malformed/missing_camera_matrix.yml",
+                img,
+            ],
+            "missing_camera_matrix.yml",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--camera",
+                "tests/fixtures/cameras/opencv/fixture_1920x1080.yml",
+                img,
+            ],
+            "--marker-length",
+        ),
+        (
+            &[
+                "detect",
+                "--dict",
+                "4x4_50",
+                "--camera",
+                "tests/fixtures/cameras/malformed/camera_matrix_3x4.yml",
+                "--marker-length",
+                "0.1",
+                img,
+            ],
+            "camera_matrix_3x4.yml",
+        ),
+        (
+            &["detect", "--dict", "4x4_50", "--method", "sharpen", img],
+            "sharpen",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = seamark(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            out.stdout.is_empty(),
+            "{args:?}: no record before the run starts"
+        );
+        assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn directory_with_good_and_bad_files() {
+    let dir = temp_dir("mixed");
+    let good = ["uw_blur.png", "air_small_odd.png"];
+    for g in good {
+        std::fs::copy(
+            common::root()
+                .join("tests/fixtures/images/synthetic")
+                .join(g),
+            dir.join(g),
+        )
+        .unwrap();
+    }
+    let png = std::fs::read(dir.join("uw_blur.png")).unwrap();
+    std::fs::write(dir.join("b_truncated.png"), &png[..png.len() / 3]).unwrap();
+    std::fs::write(dir.join("c_not_an_image.jpg"), b"this is not a JPEG").unwrap();
+    std::fs::write(dir.join("d_empty.tif"), b"").unwrap();
+    std::fs::write(dir.join("e_bad_header.y4m"), b"YUV4MPEG2 W0 H10\nFRAME\n").unwrap();
+    std::fs::write(dir.join("notes.txt"), b"ignored: not an image extension").unwrap();
+    let out = seamark(&["detect", "--dict", "4x4_50", "-q", dir.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "a failed input makes the status 2"
+    );
+    let r = records(&out);
+    let paths: Vec<String> = r
+        .iter()
+        .map(|v| {
+            v["path"]
+                .as_str()
+                .unwrap()
+                .rsplit('/')
+                .next()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(
+        paths,
+        [
+            "air_small_odd.png",
+            "b_truncated.png",
+            "c_not_an_image.jpg",
+            "d_empty.tif",
+            "e_bad_header.y4m",
+            "uw_blur.png"
+        ],
+        "sorted order, the .txt skipped"
+    );
+    for v in &r[1..5] {
+        assert!(v["error"].as_str().is_some_and(|e| !e.is_empty()), "{v}");
+        let p = v["path"].as_str().unwrap();
+        assert!(
+            stderr(&out).contains(p),
+            "stderr names {p}: {}",
+            stderr(&out)
+        );
+    }
+    for (v, name) in [(&r[0], "air_small_odd"), (&r[5], "uw_blur")] {
+        assert!(v.get("error").is_none_or(Value::is_null), "{v}");
+        assert_markers(v, &golden(name)["sets"]["default"], name);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The Y planes of samples/clip.y4m as gray PNG stills.
+fn clip_frames_as_stills(dir: &Path) -> usize {
+    let file = std::fs::File::open(common::root().join("samples/clip.y4m")).unwrap();
+    let mut reader = seamark::y4m::Y4mReader::new(std::io::BufReader::new(file)).unwrap();
+    let mut n = 0;
+    while let Some(frame) = reader.read_frame().unwrap() {
+        frame
+            .luma
+            .save(dir.join(format!("frame_{:03}.png", frame.index)))
+            .unwrap();
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn y4m_frames_give_the_same_markers_as_stills() {
+    let dir = temp_dir("stills");
+    let n = clip_frames_as_stills(&dir);
+    assert_eq!(n, 16);
+    let args = |p: &str| {
+        vec![
+            "detect",
+            "--dict",
+            "4x4_50",
+            "--method",
+            "iterative",
+            "-q",
+            p,
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>()
+    };
+    let run = |a: Vec<String>| {
+        Command::new(env!("CARGO_BIN_EXE_seamark"))
+            .args(a)
+            .current_dir(common::root())
+            .output()
+            .unwrap()
+    };
+    let video = records(&run(args("samples/clip.y4m")));
+    let stills = records(&run(args(dir.to_str().unwrap())));
+    assert_eq!(video.len(), 16);
+    assert_eq!(stills.len(), 16);
+    let mut total = 0;
+    for (k, (v, s)) in video.iter().zip(&stills).enumerate() {
+        assert_eq!(v["frame"].as_u64(), Some(k as u64));
+        assert!(
+            (v["time_s"].as_f64().unwrap() - k as f64 / 15.0).abs() < 1e-9,
+            "F15:1"
+        );
+        assert_eq!(v["markers"], s["markers"], "frame {k}");
+        assert_eq!(v["threshold"], s["threshold"], "frame {k}");
+        total += v["markers"].as_array().unwrap().len();
+    }
+    assert!(
+        total >= 24,
+        "the clip's two markers are found in most frames ({total})"
+    );
+    // The same stream from standard input, every 4th frame.
+    let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_seamark"))
+        .args([
+            "detect",
+            "--dict",
+            "4x4_50",
+            "--method",
+            "iterative",
+            "--every",
+            "4",
+            "-q",
+            "-",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(&clip).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let piped = records(&out);
+    assert_eq!(
+        piped
+            .iter()
+            .map(|v| v["frame"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        [0, 4, 8, 12]
+    );
+    for v in &piped {
+        let k = v["frame"].as_u64().unwrap() as usize;
+        assert_eq!(v["path"], "-");
+        assert_eq!(v["markers"], video[k]["markers"]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn without_elapsed(out: &Output) -> Vec<Value> {
+    records(out)
+        .into_iter()
+        .map(|mut v| {
+            v.as_object_mut().unwrap().remove("elapsed_ms");
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn csv_annotations_summary_and_jobs() {
+    let dir = temp_dir("outputs");
+    let ann = dir.join("annotated");
+    let summary = dir.join("summary.json");
+    let jsonl = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--method",
+        "iterative",
+        "-q",
+        "--jobs",
+        "2",
+        "--annotate",
+        ann.to_str().unwrap(),
+        "--summary-json",
+        summary.to_str().unwrap(),
+        "samples/",
+    ]);
+    assert!(jsonl.status.success(), "{}", stderr(&jsonl));
+    let r = records(&jsonl);
+    assert_eq!(r.len(), 4 + 16);
+    let markers: usize = r
+        .iter()
+        .map(|v| v["markers"].as_array().unwrap().len())
+        .sum();
+    // CSV: a header, then one row per marker.
+    let csv = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--method",
+        "iterative",
+        "-q",
+        "--format",
+        "csv",
+        "samples/",
+    ]);
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("path,frame,time_s,method,threshold,id,"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines.len() - 1, markers);
+    // Annotated images: one per still, one per frame, same size as the input.
+    let mut names: Vec<String> = std::fs::read_dir(&ann)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 20, "{names:?}");
+    assert!(
+        names
+            .iter()
+            .all(|n| n.ends_with(".png") && !n.starts_with('.')),
+        "{names:?}"
+    );
+    let first = image::open(ann.join(&names[0])).unwrap();
+    assert_eq!((first.width(), first.height()), (320, 240));
+    // The summary: per id, the items it was detected in and their share of processed items.
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(
+        (
+            s["inputs"].as_u64(),
+            s["items"].as_u64(),
+            s["failures"].as_u64()
+        ),
+        (Some(5), Some(20), Some(0))
+    );
+    assert_eq!(
+        (
+            s["images"].as_u64(),
+            s["video_frames"].as_u64(),
+            s["processed"].as_u64()
+        ),
+        (Some(4), Some(16), Some(20))
+    );
+    let per_id = s["markers"].as_array().unwrap();
+    for entry in per_id {
+        let id = entry["id"].as_u64().unwrap();
+        let n = r
+            .iter()
+            .filter(|v| {
+                v["markers"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|m| m["id"].as_u64() == Some(id))
+            })
+            .count();
+        assert_eq!(entry["detected"].as_u64(), Some(n as u64), "id {id}");
+        assert!(
+            (entry["percent"].as_f64().unwrap() - 100.0 * n as f64 / 20.0).abs() < 1e-9,
+            "id {id}"
+        );
+    }
+    let ids: std::collections::BTreeSet<u64> = r
+        .iter()
+        .flat_map(|v| {
+            v["markers"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|m| m["id"].as_u64().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert_eq!(per_id.len(), ids.len());
+    // --jobs 1 and 2 give the same records in the same order.
+    let one = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--method",
+        "iterative",
+        "-q",
+        "--jobs",
+        "1",
+        "samples/",
+    ]);
+    assert_eq!(without_elapsed(&one), without_elapsed(&jsonl));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn poses_with_a_camera_file_and_from_exif() {
+    let cam = "tests/fixtures/cameras/opencv/fixture_1920x1080.yml";
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "6x6_250",
+        "--camera",
+        cam,
+        "--marker-length",
+        "0.1",
+        PNG_FIXTURES[0].0,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let r = &records(&out)[0];
+    let poses: Vec<&Value> = r["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| &m["pose"])
+        .collect();
+    assert_eq!(poses.len(), 9);
+    // OpenCV's poses of the same detections (golden/pose/detections.json).
+    let detections: Vec<Value> = serde_json::from_str(
+        &std::fs::read_to_string(common::root().join("tests/fixtures/golden/pose/detections.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    for (m, pose) in r["markers"].as_array().unwrap().iter().zip(&poses) {
+        let name = format!("air_1080p_10/default/{}", m["id"]);
+        let want = detections
+            .iter()
+            .find(|d| d["name"] == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        for (k, best) in [(0, &pose["tvec"]), (1, &pose["alternative"]["tvec"])] {
+            for a in 0..3 {
+                let e = want["ippe_square"][k]["tvec"][a].as_f64().unwrap();
+                assert!(
+                    (best[a].as_f64().unwrap() - e).abs() <= 1e-6 * e.abs().max(1e-3),
+                    "{name} solution {k}"
+                );
+            }
+        }
+        let q = pose["quaternion"].as_array().unwrap();
+        let norm: f64 = q.iter().map(|v| v.as_f64().unwrap().powi(2)).sum();
+        assert!((norm - 1.0).abs() < 1e-9);
+        let t: Vec<f64> = pose["tvec"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(
+            (pose["distance"].as_f64().unwrap() - (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt())
+                .abs()
+                < 1e-12
+        );
+        let ambiguity = pose["ambiguity"].as_f64().unwrap();
+        let ratio = pose["reprojection_error"].as_f64().unwrap()
+            / pose["alternative"]["reprojection_error"].as_f64().unwrap();
+        assert!((ambiguity - ratio).abs() < 1e-9 * ratio.max(1.0));
+    }
+    // --pose iterative reports SOLVEPNP_ITERATIVE, with no alternative.
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "6x6_250",
+        "--camera",
+        cam,
+        "--marker-length",
+        "0.1",
+        "--pose",
+        "iterative",
+        PNG_FIXTURES[0].0,
+    ]);
+    let r = &records(&out)[0];
+    let m0 = &r["markers"][0];
+    assert!(m0["pose"]["alternative"].is_null() || m0["pose"].get("alternative").is_none());
+    // A camera for another image size is reported and not used.
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--camera",
+        cam,
+        "--marker-length",
+        "0.1",
+        PNG_FIXTURES[1].0,
+    ]);
+    let r = &records(&out)[0];
+    assert!(
+        r["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|m| m.get("pose").is_none_or(Value::is_null))
+    );
+    assert!(
+        r.to_string().contains("1920") && r.to_string().contains("pose skipped"),
+        "{r}"
+    );
+    // No camera file: EXIF intrinsics, said so in the record; none without EXIF.
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--marker-length",
+        "0.1",
+        "tests/fixtures/images/exif/exif_camera.jpg",
+        PNG_FIXTURES[1].0,
+    ]);
+    let r = records(&out);
+    assert!(
+        r[0]["intrinsics"].as_str().unwrap().starts_with("exif:"),
+        "{}",
+        r[0]
+    );
+    assert!(r[0]["markers"][0]["pose"]["tvec"].is_array());
+    assert!(r[1].to_string().contains("pose skipped"), "{}", r[1]);
+}
