@@ -8,6 +8,20 @@
 //! image → decode → preprocess → binarize → contours → candidates → decode bits → refine → pose.
 //! No stage touches files or threads (rayon is used only behind the `parallel` feature), so the
 //! library runs unchanged in WebAssembly.
+//!
+//! ```no_run
+//! use seamark::{decode, Detector, DetectorParameters, Method, PredefinedDictionary, Select};
+//!
+//! let bytes = std::fs::read("frame.jpg")?;
+//! let gray = decode::decode(&bytes)?.image; // OpenCV's gray image of the file
+//! let dict = PredefinedDictionary::from_name("4x4_50")?.get();
+//! let params = DetectorParameters { detect_inverted_marker: true, ..Default::default() };
+//! let detector = Detector::new(dict, params)?.with_method(Method::Iterative, Select::Middle);
+//! for m in detector.detect(&gray)?.markers {
+//!     println!("{} {:?}", m.id, m.corners);
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
