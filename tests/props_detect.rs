@@ -6,6 +6,7 @@
 use image::GrayImage;
 use proptest::prelude::*;
 use seamark::{Detector, DetectorParameters, PredefinedDictionary};
+use std::f64::consts::PI;
 
 /// Draws `cells` ((n+2)², 1 = white, border included) into `img` on the quad `q` (TL, TR, BR, BL
 /// of the marker's outer border, pixel-centre coordinates) with 4×4 supersampling, a white quiet
@@ -146,7 +147,7 @@ proptest! {
 
     #[test]
     fn a_rendered_marker_is_found_with_its_id_and_corners(
-        d in 0usize..4, id_seed in 0usize..1000, side in 60.0f64..140.0, angle in -3.14f64..3.14,
+        d in 0usize..4, id_seed in 0usize..1000, side in 60.0f64..140.0, angle in -PI..PI,
         tilt in prop::array::uniform8(-0.05f64..0.05), seed in any::<u64>(), inverted in any::<bool>(),
     ) {
         let dict = DICTS[d].get();
@@ -168,7 +169,7 @@ proptest! {
 
     #[test]
     fn rotating_the_image_by_90_degrees_rotates_the_corners_and_keeps_the_id(
-        id in 0usize..50, side in 60.0f64..120.0, angle in -3.14f64..3.14,
+        id in 0usize..50, side in 60.0f64..120.0, angle in -PI..PI,
         tilt in prop::array::uniform8(-0.04f64..0.04), seed in any::<u64>(),
     ) {
         let dict = PredefinedDictionary::Dict4x4_50.get();
