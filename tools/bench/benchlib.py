@@ -24,6 +24,14 @@ def criterion(*path):
     return median, best
 
 
+def criterion_or_none(*path):
+    """criterion(*path), or None when that benchmark has not been run."""
+    try:
+        return criterion(*path)
+    except OSError:
+        return None
+
+
 def time_calls(f, budget=1.0, min_calls=5):
     """(median, best) seconds of `f()` over about `budget` seconds of calls, after one warm-up."""
     f()

@@ -17,15 +17,14 @@ OpenCV timings (median of N runs):
 """
 
 import argparse
-import json
 import os
 import statistics
 import time
 
 import cv2
-import numpy as np
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+from benchlib import ROOT, criterion_or_none
+
 IMAGES = ["uw_1080p_10_inv_at23", "uw_1080p_10_inv_noisy_at3", "uw_1080p_10_inv_noisy_at23"]
 
 
@@ -37,20 +36,6 @@ def times(fn, repeat):
         fn()
         ts.append(time.perf_counter() - t)
     return statistics.median(ts), min(ts)
-
-
-def criterion(group, name):
-    """(median estimate, fastest sample's time per iteration) of a criterion benchmark."""
-    base = os.path.join(ROOT, "target", "criterion", "contours", group, name, "new")
-    try:
-        with open(os.path.join(base, "estimates.json")) as f:
-            median = json.load(f)["median"]["point_estimate"] / 1e9
-        with open(os.path.join(base, "sample.json")) as f:
-            s = json.load(f)
-        fastest = min(t / n for t, n in zip(s["times"], s["iters"])) / 1e9
-        return median, fastest
-    except OSError:
-        return None
 
 
 def blob_detector():
@@ -97,7 +82,7 @@ def main():
         for op, fn, ours in rows:
             cv_med, cv_min = times(fn, args.repeat)
             for label, group in ours:
-                rs = criterion(group, name)
+                rs = criterion_or_none("contours", group, name)
                 if rs:
                     ours_ms = f"{rs[0] * 1e3:7.3f}/{rs[1] * 1e3:7.3f}"
                     ratio = f"{cv_med / rs[0]:5.2f}x/{cv_min / rs[1]:5.2f}x"

@@ -20,9 +20,10 @@ import time
 import cv2
 import numpy as np
 
+from benchlib import criterion_or_none
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 CASES = os.path.join(ROOT, "tests", "fixtures", "golden", "pose", "markers.json")
-CRITERION = os.path.join(ROOT, "target", "criterion", "pose")
 
 
 def load_cases():
@@ -52,12 +53,8 @@ def time_opencv(cases, flags, repeats=30):
 
 
 def seamark_time(name, n):
-    path = os.path.join(CRITERION, name, "new", "estimates.json")
-    if not os.path.exists(path):
-        return None
-    with open(path) as f:
-        est = json.load(f)
-    return est["median"]["point_estimate"] * 1e-9 / n
+    r = criterion_or_none("pose", name)
+    return None if r is None else r[0] / n
 
 
 def main():

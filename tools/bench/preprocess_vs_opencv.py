@@ -16,19 +16,15 @@ shared, loaded host. OpenCV is timed before and after `cargo bench`; the faster 
 """
 
 import argparse
-import json
 import os
-import subprocess
-import sys
-import time
 
 import cv2
 import numpy as np
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+from benchlib import ROOT, cargo_bench, criterion, time_calls
+
 FRAME = os.path.join(ROOT, "tests", "fixtures", "gray", "uw_1080p_10_inv.png")
 COLOUR = os.path.join(ROOT, "tests", "fixtures", "images", "synthetic", "uw_1080p_10_inv.jpg")
-CRITERION = os.path.join(ROOT, "target", "criterion", "preprocess")
 
 
 def opencv_ops(g, bgr):
@@ -65,27 +61,7 @@ def opencv_ops(g, bgr):
 
 
 def time_opencv(ops, budget=1.0):
-    out = {}
-    for key, (_, f) in ops.items():
-        f()
-        ts = []
-        t_end = time.perf_counter() + budget
-        while time.perf_counter() < t_end or len(ts) < 5:
-            t0 = time.perf_counter()
-            f()
-            ts.append(time.perf_counter() - t0)
-        out[key] = (float(np.median(ts)), float(np.min(ts)))
-    return out
-
-
-def criterion(key):
-    base = os.path.join(CRITERION, key, "new")
-    with open(os.path.join(base, "estimates.json")) as f:
-        median = json.load(f)["median"]["point_estimate"] / 1e9
-    with open(os.path.join(base, "sample.json")) as f:
-        s = json.load(f)
-    best = min(t / n for t, n in zip(s["times"], s["iters"])) / 1e9
-    return median, best
+    return {key: time_calls(f, budget) for key, (_, f) in ops.items()}
 
 
 def main():
@@ -99,16 +75,14 @@ def main():
     ops = opencv_ops(g, bgr)
     before = time_opencv(ops)
     if not args.no_cargo:
-        env = dict(os.environ, RAYON_NUM_THREADS="1")
-        subprocess.run(["cargo", "bench", "--bench", "preprocess"], cwd=ROOT, env=env, check=True,
-                       stdout=sys.stderr)
+        cargo_bench("preprocess")
     after = time_opencv(ops)
     print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; "
           f"ratio = seamark / OpenCV (< 1: seamark faster)\n")
     print("| operation | seamark median (ms) | OpenCV median (ms) | ratio | seamark best (ms) | OpenCV best (ms) | ratio |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for key, (label, _) in ops.items():
-        ours_med, ours_best = criterion(key)
+        ours_med, ours_best = criterion("preprocess", key)
         cv_med = min(before[key][0], after[key][0])
         cv_best = min(before[key][1], after[key][1])
         print(f"| {label} | {ours_med * 1e3:.3f} | {cv_med * 1e3:.3f} | {ours_med / cv_med:.2f} "

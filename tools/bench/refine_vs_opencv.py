@@ -7,15 +7,12 @@ Usage: cargo bench --bench refine && /tmp/ocv/bin/python tools/bench/refine_vs_o
 
 import json
 import os
-import sys
 import timeit
 
 import cv2
 import numpy as np
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-sys.path.insert(0, os.path.join(ROOT, "tools", "oracle"))
-from seamark_oracle.refine import refine_candidate_lines  # noqa: E402  (Python emulation, for reference)
+from benchlib import ROOT, criterion_or_none
 
 
 def median_seconds(fn, number):
@@ -24,10 +21,8 @@ def median_seconds(fn, number):
 
 
 def criterion_median(name):
-    path = os.path.join(ROOT, "target", "criterion", name, "new", "estimates.json")
-    if not os.path.exists(path):
-        return None
-    return json.load(open(path))["median"]["point_estimate"] * 1e-9
+    r = criterion_or_none(name)
+    return None if r is None else r[0]
 
 
 def main():
