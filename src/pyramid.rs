@@ -8,6 +8,7 @@
 //! building is disabled in OpenCV.
 
 use crate::Error;
+use crate::preprocess::{Border, border_interpolate};
 use image::GrayImage;
 
 /// Fixed-point bits of the interpolation coefficients (`INTER_RESIZE_COEF_BITS`).
@@ -211,18 +212,8 @@ pub fn resize_linear(image: &GrayImage, new_w: u32, new_h: u32) -> Result<GrayIm
 }
 
 /// `borderInterpolate(p, len, BORDER_REFLECT_101)`: `gfedcb|abcdefgh|gfedcba`.
-fn reflect_101(mut p: i64, len: i64) -> usize {
-    if len == 1 {
-        return 0;
-    }
-    while p < 0 || p >= len {
-        if p < 0 {
-            p = -p;
-        } else {
-            p = 2 * (len - 1) - p;
-        }
-    }
-    p as usize
+fn reflect_101(p: i64, len: i64) -> usize {
+    border_interpolate(p, len, Border::Reflect101)
 }
 
 /// Blurs with the 5×5 kernel `[1 4 6 4 1]ᵀ[1 4 6 4 1]/256` and drops every other row and column,
