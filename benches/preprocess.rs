@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
     grp.bench_function("otsu", |b| {
         b.iter(|| otsu(black_box(&g), &OtsuParams { inverse: false }))
     });
-    for block in [3u32, 23] {
+    for block in [3u32, 13, 23] {
         let p = AdaptiveThresholdParams {
             block_size: block,
             c: 7.0,

@@ -7,7 +7,7 @@
 //! sizes) and in `f64` where it uses `double`, in the same order, so that every comparison
 //! decides as OpenCV's does.
 
-use crate::contours::ContourFinder;
+use crate::contours::{ContourFinder, Contours};
 use crate::geometry::{Point, Point2f};
 use crate::{Error, polygon};
 use image::GrayImage;
@@ -54,17 +54,40 @@ pub fn find_quads_with(
     binary: &GrayImage,
     filter: &QuadFilter,
 ) -> Result<Vec<Candidate>, Error> {
-    let (w, h) = (binary.width() as i64, binary.height() as i64);
-    let max_side = w.max(h);
-    // (unsigned int)(rate * max(cols, rows)) in OpenCV: truncation toward zero.
-    let mut min_len = (filter.min_perimeter_rate * max_side as f64) as u32 as usize;
-    let max_len = (filter.max_perimeter_rate * max_side as f64) as u32 as usize;
-    if filter.min_size != 0 {
-        min_len = (4 * filter.min_size) as u32 as usize;
-    }
-    let mut contours = crate::contours::Contours::new();
+    let (w, h) = binary.dimensions();
+    let (min_len, max_len) = filter.length_limits(w, h);
+    let mut contours = Contours::new();
     finder.find(binary, min_len, max_len, &mut contours)?;
     let mut out = Vec::new();
+    quads_from_contours(&contours, (w, h), filter, &mut out)?;
+    Ok(out)
+}
+
+impl QuadFilter {
+    /// The contour lengths `_findMarkerContours` keeps in a `w × h` image: from
+    /// `minPerimeterRate · max(w, h)` (or `4 · min_size` with Aruco3) to
+    /// `maxPerimeterRate · max(w, h)` points, each truncated to an unsigned int as OpenCV does.
+    pub fn length_limits(&self, w: u32, h: u32) -> (usize, usize) {
+        let max_side = w.max(h) as f64;
+        let mut min_len = (self.min_perimeter_rate * max_side) as u32 as usize;
+        let max_len = (self.max_perimeter_rate * max_side) as u32 as usize;
+        if self.min_size != 0 {
+            min_len = (4 * self.min_size) as u32 as usize;
+        }
+        (min_len, max_len)
+    }
+}
+
+/// The quadrilateral candidates among `contours` (already limited to
+/// [`QuadFilter::length_limits`]) of a `w × h` image, appended to `out` in contour order: the
+/// rest of [`find_quads`].
+pub fn quads_from_contours(
+    contours: &Contours,
+    (w, h): (u32, u32),
+    filter: &QuadFilter,
+    out: &mut Vec<Candidate>,
+) -> Result<(), Error> {
+    let max_side = i64::from(w.max(h));
     let mut approx = Vec::with_capacity(16);
     for points in contours.iter() {
         let len = points.len();
@@ -89,7 +112,7 @@ pub fn find_quads_with(
             contour: points.to_vec(),
         });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Makes the corner order clockwise in the image (`_reorderCandidatesCorners`): if the cross

@@ -52,8 +52,10 @@ use crate::geometry::Point;
 
 /// Background.
 const BG: u8 = 0;
-/// Foreground not (yet) on a traced border (OpenCV: value 1 after its `threshold`).
-const FG: u8 = 1;
+/// Foreground not (yet) on a traced border (OpenCV: value 1 after its `threshold`; 255 here, so
+/// that a thresholded image can be written straight into the label buffer, see
+/// [`ContourFinder::padded_buffer`]).
+pub const FG: u8 = 255;
 /// Foreground on a traced border (OpenCV: `nbd`).
 const VISITED: u8 = 2;
 /// Foreground on a traced border whose east neighbour was examined and is background
@@ -199,6 +201,9 @@ pub struct ContourFinder {
     labels: Vec<u8>,
     /// Scratch points of the contour being traced (visitor API).
     scratch: Vec<Point>,
+    /// The size of the image handed out by [`padded_buffer`](Self::padded_buffer), until it is
+    /// traced.
+    written: Option<(usize, usize)>,
 }
 
 impl ContourFinder {
@@ -217,22 +222,9 @@ impl ContourFinder {
         out: &mut Contours,
     ) -> Result<(), Error> {
         out.clear();
-        let Some(mut tracer) = self.prepare(binary)? else {
-            return Ok(());
-        };
-        let points = &mut out.points;
-        let spans = &mut out.spans;
-        let mut seq = 0usize;
-        tracer.scan(points, |points, start| {
-            let len = points.len() - start;
-            if len >= min_len && len <= max_len {
-                spans.push((start, seq));
-            } else {
-                points.truncate(start);
-            }
-            seq += 1;
-        });
-        out.total = seq;
+        if let Some(tracer) = self.prepare(binary)? {
+            trace_filtered(tracer, min_len, max_len, out);
+        }
         Ok(())
     }
 
@@ -257,40 +249,109 @@ impl ContourFinder {
         Ok(count)
     }
 
-    /// Copies `binary` into the padded label image; `None` for an empty image.
-    fn prepare(&mut self, binary: &GrayImage) -> Result<Option<Tracer<'_>>, Error> {
-        let (w, h) = binary.dimensions();
+    /// The label buffer for a `w × h` binary image that the caller writes itself (saving the
+    /// copy [`find`](Self::find) makes): `(w + 2) × (h + 2)` bytes, row stride `w + 2`, pixel
+    /// `(x, y)` at index `(y + 1)·(w + 2) + x + 1`. Write [`FG`] (255) for foreground and 0 for
+    /// background into every pixel, then call [`find_written`](Self::find_written). (Other
+    /// values give unspecified contours, never a panic; the one-pixel frame is cleared before
+    /// tracing.) An empty image gives an empty buffer.
+    pub fn padded_buffer(&mut self, w: u32, h: u32) -> Result<&mut [u8], Error> {
+        let (pw, ph) = self.allocate(w, h)?;
+        self.written = Some((pw, ph));
+        Ok(&mut self.labels[..pw * ph])
+    }
+
+    /// [`find`](Self::find) on the image written through [`padded_buffer`](Self::padded_buffer).
+    /// Errors: `InvalidArgument` if no buffer was handed out since the last trace.
+    pub fn find_written(
+        &mut self,
+        min_len: usize,
+        max_len: usize,
+        out: &mut Contours,
+    ) -> Result<(), Error> {
+        out.clear();
+        let (pw, ph) = self.written.take().ok_or_else(|| {
+            Error::InvalidArgument("find_written: no image was written (padded_buffer)".into())
+        })?;
+        if pw <= 2 || ph <= 2 {
+            return Ok(());
+        }
+        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        let tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
+        trace_filtered(tracer, min_len, max_len, out);
+        Ok(())
+    }
+
+    /// Sizes the label buffer for a `w × h` image; returns the padded size.
+    fn allocate(&mut self, w: u32, h: u32) -> Result<(usize, usize), Error> {
         if w > MAX_SIDE || h > MAX_SIDE {
             return Err(Error::InvalidArgument(format!(
                 "find_contours: image {w}×{h} is larger than OpenCV's limit of {MAX_SIDE} per side"
             )));
         }
         if w == 0 || h == 0 {
-            return Ok(None);
+            return Ok((w as usize, h as usize));
         }
-        let (w, h) = (w as usize, h as usize);
-        let pw = w + 2;
-        let ph = h + 2;
+        let (pw, ph) = (w as usize + 2, h as usize + 2);
         let total = pw
             .checked_mul(ph)
             .ok_or_else(|| Error::InvalidArgument("find_contours: image too large".into()))?;
-        // Every byte is rewritten below, so only growth pays for zeroing.
-        self.labels.resize(total, BG);
-        self.labels[..pw].fill(BG);
-        self.labels[(ph - 1) * pw..].fill(BG);
+        // Every byte is rewritten by the callers, so only growth pays for zeroing.
+        if self.labels.len() < total {
+            self.labels.resize(total, BG);
+        }
+        Ok((pw, ph))
+    }
+
+    /// Copies `binary` into the padded label image; `None` for an empty image.
+    fn prepare(&mut self, binary: &GrayImage) -> Result<Option<Tracer<'_>>, Error> {
+        self.written = None;
+        let (w, h) = binary.dimensions();
+        let (pw, ph) = self.allocate(w, h)?;
+        if w == 0 || h == 0 {
+            return Ok(None);
+        }
+        let w = w as usize;
+        let labels = &mut self.labels[..pw * ph];
         let src = binary.as_raw();
-        for (dst, row) in self.labels[pw..(ph - 1) * pw]
+        for (dst, row) in labels[pw..(ph - 1) * pw]
             .chunks_exact_mut(pw)
             .zip(src.chunks_exact(w))
         {
-            dst[0] = BG;
-            dst[w + 1] = BG;
             for (d, &s) in dst[1..=w].iter_mut().zip(row) {
-                *d = (s != 0) as u8;
+                *d = u8::from(s != 0).wrapping_neg();
             }
         }
-        Ok(Some(Tracer::new(&mut self.labels, pw, ph)))
+        clear_frame(labels, pw, ph);
+        Ok(Some(Tracer::new(labels, pw, ph)))
     }
+}
+
+/// Sets the one-pixel frame of a `pw × ph` label image to background.
+fn clear_frame(labels: &mut [u8], pw: usize, ph: usize) {
+    labels[..pw].fill(BG);
+    labels[(ph - 1) * pw..].fill(BG);
+    for row in labels.chunks_exact_mut(pw) {
+        row[0] = BG;
+        row[pw - 1] = BG;
+    }
+}
+
+/// Traces every contour and keeps in `out` those with `min_len <= len <= max_len` points.
+fn trace_filtered(mut tracer: Tracer<'_>, min_len: usize, max_len: usize, out: &mut Contours) {
+    let points = &mut out.points;
+    let spans = &mut out.spans;
+    let mut seq = 0usize;
+    tracer.scan(points, |points, start| {
+        let len = points.len() - start;
+        if len >= min_len && len <= max_len {
+            spans.push((start, seq));
+        } else {
+            points.truncate(start);
+        }
+        seq += 1;
+    });
+    out.total = seq;
 }
 
 /// The border follower over a padded label image.

@@ -9,6 +9,7 @@
 
 use crate::bits::{self, BitParams};
 use crate::candidates::{self, Candidate, GroupParams, QuadFilter, SelectedCandidate};
+use crate::contours::{ContourFinder, Contours};
 use crate::detection::{Detection, Marker};
 use crate::method::{self, Method, Select};
 use crate::params::{CornerRefineMethod, DetectorParameters};
@@ -17,27 +18,86 @@ use crate::pyramid;
 use crate::refine::{self, SubpixParams};
 use crate::{Dictionary, Error};
 use image::GrayImage;
+use std::sync::{Mutex, PoisonError};
 
 /// Maps `f` over `items`, in parallel with the `parallel` feature; results keep input order.
+/// With one item, or one thread in the pool, it runs on the calling thread (handing work to a
+/// one-thread pool only adds a wake-up and a context switch per call).
 fn par_map<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync + Send) -> Vec<R> {
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
-        items.into_par_iter().map(f).collect()
+        if items.len() > 1 && rayon::current_num_threads() > 1 {
+            return items.into_par_iter().map(f).collect();
+        }
     }
-    #[cfg(not(feature = "parallel"))]
-    {
-        items.into_iter().map(f).collect()
+    items.into_iter().map(f).collect()
+}
+
+/// Working memory of one candidate search (one threshold scale): reused across scales,
+/// thresholds and calls, so that a detection allocates no image-sized buffer once the detector
+/// has seen an image of that size (fresh pages cost more than the thresholding itself).
+#[derive(Debug, Default)]
+struct Scratch {
+    adaptive: preprocess::AdaptiveScratch,
+    finder: ContourFinder,
+    contours: Contours,
+}
+
+/// Buffers kept by a [`Detector`] for reuse, one per concurrently running task. (A `Mutex` only
+/// to share the detector between threads; each task takes a buffer out and puts it back.)
+#[derive(Default)]
+struct Pool<T>(Mutex<Vec<T>>);
+
+impl<T: Default> Pool<T> {
+    /// A buffer from the pool, or a new one if none is free.
+    fn take(&self) -> T {
+        let free = self.0.lock().unwrap_or_else(PoisonError::into_inner).pop();
+        free.unwrap_or_default()
+    }
+
+    /// Gives a buffer back for reuse.
+    fn put(&self, item: T) {
+        self.0
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(item);
+    }
+
+    /// Runs `f` with a buffer from the pool and gives it back after.
+    fn with<R>(&self, f: impl FnOnce(&mut T) -> R) -> R {
+        let mut item = self.take();
+        let r = f(&mut item);
+        self.put(item);
+        r
+    }
+}
+
+/// A clone starts with no buffers of its own.
+impl<T> Clone for Pool<T> {
+    fn clone(&self) -> Self {
+        Pool(Mutex::new(Vec::new()))
+    }
+}
+
+impl<T> std::fmt::Debug for Pool<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Pool")
     }
 }
 
 /// A marker detector for one dictionary and parameter set.
+///
+/// It keeps the working memory of its last detections (a few image-sized buffers per thread
+/// that ran it) for the next ones; a clone starts without.
 #[derive(Debug, Clone)]
 pub struct Detector {
     dictionary: Dictionary,
     params: DetectorParameters,
     method: Method,
     select: Select,
+    scratch: Pool<Scratch>,
+    images: Pool<Vec<u8>>,
 }
 
 impl Detector {
@@ -50,6 +110,8 @@ impl Detector {
             params,
             method: Method::None,
             select: Select::First,
+            scratch: Pool::default(),
+            images: Pool::default(),
         })
     }
 
@@ -92,10 +154,36 @@ impl Detector {
 
     /// The iterative method with every threshold's result: for t = 0, 5, …, 255, inverse binary
     /// threshold at t, 3×3 box blur, detect; the chosen t per [`Select`].
+    ///
+    /// Thresholds that give the same binary image (no pixel value in `(t', t]`) share one
+    /// detection, and one that gives a constant image (every pixel `≤ t` or every pixel `> t`)
+    /// none when that result is known to be empty (see [`detect_at_threshold`]).
     pub fn detect_iterative(&self, gray: &GrayImage) -> Result<IterativeResult, Error> {
         let thresholds: Vec<u8> = method::ITERATIVE_THRESHOLDS.to_vec();
-        let runs = par_map(thresholds.clone(), |t| self.detect_at_threshold(gray, t));
-        let runs: Vec<Detection> = runs.into_iter().collect::<Result<_, _>>()?;
+        let mut histogram = [0usize; 256];
+        for &v in gray.as_raw() {
+            histogram[usize::from(v)] += 1;
+        }
+        // The binary image at t is {v ≤ t}: it changes from one threshold to the next only if
+        // some pixel lies in between.
+        let below = |t: u8| histogram[..=usize::from(t)].iter().sum::<usize>();
+        let total = gray.as_raw().len();
+        let mut first_of_class: Vec<usize> = Vec::with_capacity(thresholds.len());
+        let mut class_of: Vec<usize> = Vec::with_capacity(thresholds.len());
+        for (i, &t) in thresholds.iter().enumerate() {
+            let same_as_previous = i > 0 && below(t) == below(thresholds[i - 1]);
+            if !same_as_previous {
+                first_of_class.push(i);
+            }
+            class_of.push(first_of_class.len() - 1);
+        }
+        let results = par_map(first_of_class.clone(), |i| {
+            let t = thresholds[i];
+            let n = below(t);
+            self.detect_at_threshold(gray, t, n == 0 || n == total)
+        });
+        let results: Vec<Detection> = results.into_iter().collect::<Result<_, _>>()?;
+        let runs: Vec<Detection> = class_of.iter().map(|&c| results[c].clone()).collect();
         let counts: Vec<usize> = runs.iter().map(|d| d.markers.len()).collect();
         let index = method::select_index(&counts, self.select).unwrap_or(0);
         let mut detection = runs[index].clone();
@@ -109,18 +197,35 @@ impl Detector {
         })
     }
 
-    fn detect_at_threshold(&self, gray: &GrayImage, t: u8) -> Result<Detection, Error> {
-        let blurred = preprocess::inverse_threshold_blur(gray, t);
-        // A constant image: every adaptive-threshold mean equals the pixel, so with C >= 1
-        // (`src - mean > -C` never holds for BINARY_INV) no pixel is foreground, no contour, no
-        // candidate: exactly OpenCV's (empty) result without running the pipeline.
-        if is_constant(&blurred)
-            && self.params.adaptive_thresh_constant >= 1.0
-            && !self.params.use_aruco3_detection
-        {
+    /// The detection on `blur(threshold(gray, t, BINARY_INV), 3×3)`; `binary_constant` says that
+    /// the thresholded image has one value.
+    ///
+    /// A constant image (a constant thresholded image blurs to one): every adaptive-threshold
+    /// mean equals the pixel, so with C >= 1 (`src - mean > -C` never holds for BINARY_INV) no
+    /// pixel is foreground, no contour, no candidate: exactly OpenCV's (empty) result without
+    /// running the pipeline.
+    fn detect_at_threshold(
+        &self,
+        gray: &GrayImage,
+        t: u8,
+        binary_constant: bool,
+    ) -> Result<Detection, Error> {
+        let empty_if_constant =
+            self.params.adaptive_thresh_constant >= 1.0 && !self.params.use_aruco3_detection;
+        if binary_constant && empty_if_constant {
             return Ok(Detection::default());
         }
-        self.detect_markers(&blurred)
+        let mut bytes = self.images.take();
+        preprocess::inverse_threshold_blur_into(gray, t, &mut bytes);
+        let blurred = preprocess::image_from_vec(gray.width(), gray.height(), bytes);
+        let result = if empty_if_constant && is_constant(&blurred) {
+            Ok(Detection::default())
+        } else {
+            self.detect_markers(&blurred)
+        };
+        let bytes = blurred.into_raw();
+        self.images.put(bytes);
+        result
     }
 
     /// `ArucoDetector::detectMarkers` on `gray` as it is (no pre-processing method).
@@ -182,18 +287,32 @@ impl Detector {
         let scales: Vec<i32> = (0..n_scales)
             .map(|i| p.adaptive_thresh_win_size_min + i as i32 * p.adaptive_thresh_win_size_step)
             .collect();
+        let (gw, gh) = grey.dimensions();
+        let (min_len, max_len) = filter.length_limits(gw, gh);
         let per_scale = par_map(scales, |win| -> Result<Vec<Candidate>, Error> {
             // _threshold: an even window is made odd.
             let win = if win % 2 == 0 { win + 1 } else { win };
-            let thresh = preprocess::adaptive_threshold(
-                grey,
-                &AdaptiveThresholdParams {
-                    block_size: win as u32,
-                    c: p.adaptive_thresh_constant,
-                    inverse: true,
-                },
-            )?;
-            candidates::find_quads(&thresh, &filter)
+            let params = AdaptiveThresholdParams {
+                block_size: win as u32,
+                c: p.adaptive_thresh_constant,
+                inverse: true,
+            };
+            self.scratch.with(|s| {
+                // The thresholded image goes straight into the contour finder's label buffer.
+                let labels = s.finder.padded_buffer(gw, gh)?;
+                let stride = gw as usize + 2;
+                preprocess::adaptive_threshold_into(
+                    grey,
+                    &params,
+                    &mut labels[stride + 1..],
+                    stride,
+                    &mut s.adaptive,
+                )?;
+                s.finder.find_written(min_len, max_len, &mut s.contours)?;
+                let mut quads = Vec::new();
+                candidates::quads_from_contours(&s.contours, (gw, gh), &filter, &mut quads)?;
+                Ok(quads)
+            })
         });
         let mut all = Vec::new();
         for c in per_scale {

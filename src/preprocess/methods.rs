@@ -111,10 +111,20 @@ pub fn inverse_threshold_blur(image: &GrayImage, t: u8) -> GrayImage {
     sweep_step(image, t, &BlurParams::default())
 }
 
+/// [`inverse_threshold_blur`] into `out` (cleared first, `width × height` bytes after), to reuse
+/// its allocation.
+pub(crate) fn inverse_threshold_blur_into(image: &GrayImage, t: u8, out: &mut Vec<u8>) {
+    if !inverse_threshold_blur3(image, t, out) {
+        out.clear();
+        out.extend_from_slice(inverse_threshold_blur(image, t).as_raw());
+    }
+}
+
 fn sweep_step(image: &GrayImage, t: u8, b: &BlurParams) -> GrayImage {
     if (b.kernel_width, b.kernel_height) == (3, 3) {
-        if let Some(img) = inverse_threshold_blur3(image, t) {
-            return img;
+        let mut out = Vec::new();
+        if inverse_threshold_blur3(image, t, &mut out) {
+            return super::image_from_vec(image.width(), image.height(), out);
         }
     }
     let binary = threshold_at(image, i32::from(t), true);
@@ -154,14 +164,18 @@ impl ExactSizeIterator for IterativeThreshold<'_> {}
 /// `blur(threshold(src, t, 255, THRESH_BINARY_INV), 3×3)` in one pass. The thresholded image is
 /// 0/255, so every 3×3 window sum is `255·k` with `k` the number of pixels `≤ t` in the window
 /// (`BORDER_REFLECT_101`); counting in bytes and then applying the box filter's own division to
-/// `255·k` gives exactly the bytes of the two-step computation. `None` if the 3×3 division has no
-/// 16-bit form (it has; checked by the unit test below).
-fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
+/// `255·k` gives exactly the bytes of the two-step computation. The bytes go to `out` (cleared
+/// first); `false` if the 3×3 division has no 16-bit form (it has; checked by the unit test
+/// below).
+fn inverse_threshold_blur3(src: &GrayImage, t: u8, out: &mut Vec<u8>) -> bool {
     use super::{Border, border_interpolate};
-    let (a, b, shift) = count_to_pixel()?;
+    out.clear();
+    let Some((a, b, shift)) = count_to_pixel() else {
+        return false;
+    };
     let (w, h) = (src.width() as usize, src.height() as usize);
     if w == 0 || h == 0 {
-        return Some(src.clone());
+        return true;
     }
     let px = src.as_raw();
     let (xl, xr) = (
@@ -188,7 +202,7 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
     let mut rows = [r0, r1, r2];
     counts(row_of(-1), rows[0]);
     counts(row_of(0), rows[1]);
-    let mut out = Vec::with_capacity(w * h);
+    out.reserve(w * h);
     for y in 0..h {
         counts(row_of(y as i64 + 1), rows[2]);
         {
@@ -202,7 +216,7 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8) -> Option<GrayImage> {
         }
         rows.rotate_left(1);
     }
-    Some(super::image_from_vec(src.width(), src.height(), out))
+    true
 }
 
 /// The 3×3 box filter's output for a window of `k` white (255) pixels, `k = 0..=9`, written as
@@ -262,11 +276,12 @@ mod tests {
                     &BlurParams::default(),
                 )
                 .unwrap();
-                assert_eq!(
-                    inverse_threshold_blur3(&g, t).unwrap(),
-                    two_step,
-                    "{w}x{h} t={t}"
-                );
+                let mut fused = vec![1, 2, 3];
+                assert!(inverse_threshold_blur3(&g, t, &mut fused));
+                assert_eq!(fused, two_step.as_raw().as_slice(), "{w}x{h} t={t}");
+                let mut into = vec![9; 5];
+                inverse_threshold_blur_into(&g, t, &mut into);
+                assert_eq!(into, fused, "{w}x{h} t={t}");
             }
         }
     }

@@ -20,6 +20,7 @@
 //! | [`methods`] | the seed paper's pipelines |
 
 pub mod adaptive;
+mod adaptive_fast;
 pub mod blur;
 pub mod clahe;
 pub mod gray;
@@ -29,11 +30,14 @@ pub mod normalize;
 pub mod otsu;
 pub mod threshold;
 
+pub(crate) use adaptive::adaptive_threshold_into;
 pub use adaptive::{AdaptiveThresholdParams, adaptive_threshold};
+pub(crate) use adaptive_fast::AdaptiveScratch;
 pub use blur::{BlurParams, box_blur};
 pub use clahe::{ClaheParams, clahe};
 pub use gray::{bgr_to_gray, rgb_to_gray, to_gray};
 pub use invert::invert;
+pub(crate) use methods::inverse_threshold_blur_into;
 pub use methods::{
     IterativeThreshold, IterativeThresholdParams, MethodClaheParams, inverse_threshold_blur,
     iterative_threshold, method_clahe, method_normalize,

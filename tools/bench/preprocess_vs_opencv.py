@@ -55,6 +55,8 @@ def opencv_ops(g, bgr):
         "otsu": ("threshold OTSU", lambda: cv2.threshold(g, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)),
         "adaptive3": ("adaptiveThreshold MEAN_C 3, 7, INV", lambda: cv2.adaptiveThreshold(
             g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 3, 7)),
+        "adaptive13": ("adaptiveThreshold MEAN_C 13, 7, INV", lambda: cv2.adaptiveThreshold(
+            g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 13, 7)),
         "adaptive23": ("adaptiveThreshold MEAN_C 23, 7, INV", lambda: cv2.adaptiveThreshold(
             g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 23, 7)),
         "method_clahe": ("method-clahe pipeline", method_clahe),

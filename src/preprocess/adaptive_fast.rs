@@ -1,0 +1,799 @@
+//! The fast path of [`adaptive_threshold`](super::adaptive_threshold): the bytes of OpenCV's box
+//! filter followed by the comparison (the general path in adaptive.rs), computed column-first and
+//! skipping windows whose pixels are all equal.
+//!
+//! * **Sums.** OpenCV sums each row over the kernel width, then the row sums over the kernel
+//!   height. Integer addition is associative, so this module keeps running *column* sums over the
+//!   kernel height (16-bit; one vectorised add and subtract per pixel and row) and sums those over
+//!   the kernel width with a few vectorised passes: `L₀` = the column sums padded by the
+//!   replicated border, `Lⱼ[i] = Lⱼ₋₁[i] + Lⱼ₋₁[i + 2ʲ⁻¹]` (sums of `2ʲ` columns), and the window
+//!   sum is a handful of shifted `Lⱼ` ([`SumPlan`]) added in one fused pass that also divides
+//!   and compares. The window sums are OpenCV's, so the means are too.
+//! * **Division and comparison.** Windows of area ≤ 256 use OpenCV's 16-bit fixed-point
+//!   division through its verified high-half-multiply form (see `blur::mulhi_multiplier`), then
+//!   compare. Larger windows (OpenCV: `round_half_even(s · (1/d))` in `float` or `double`) skip
+//!   the division: for an odd area `d < 16448` both roundings equal the exact `⌊(s + (d−1)/2) / d⌋`
+//!   (the true `s/d` is at least `1/(2d)` from a half-integer, the float error at most
+//!   `255·2⁻²³`; checked exhaustively in the tests), so `mean ≥ u ⇔ s + (d−1)/2 ≥ u·d`, one
+//!   integer comparison with `u = src + δ`.
+//! * **Constant windows.** When every pixel of a window has the value `v`, the window sum is
+//!   `d · v` and the output a function of `v`, read from a 256-entry table made with OpenCV's
+//!   division and comparison. Windows are tested per 16-pixel chunk: a source row's chunks are
+//!   classified (one value or mixed); an output chunk is constant when the chunks its windows
+//!   reach horizontally have one common value in every row of the window (a vertical run length
+//!   of equal classifications). Column sums of a chunk are not updated when the rows entering and
+//!   leaving the window hold the same constant there. Rows are classified lazily: every `kh`-th
+//!   row is probed first, and an output row whose window contains a probed row without any
+//!   constant chunk is computed densely without classifying anything else, so busy images pay
+//!   almost nothing for the test.
+
+use super::blur::{fixed_point, mulhi_multiplier};
+
+/// Chunk width of the constant-window test.
+const CHUNK: usize = 16;
+/// Classification of a chunk whose pixels are not all equal.
+const MIXED: u16 = 256;
+/// At most this many shifted `Lⱼ` per window sum (the fused pass is monomorphised per count).
+const MAX_TERMS: usize = 8;
+/// Largest odd area for which the exact-rounding comparison is used (see the module docs; the
+/// bound proven there is 16448).
+const MAX_EXACT_AREA: usize = 127 * 127;
+
+/// How a window sum `s` becomes the mean, exactly as OpenCV's box filter (`ColumnSum`
+/// specialisations, reproduced by [`blur`](super::blur)).
+#[derive(Clone, Copy, Debug)]
+enum MeanRule {
+    /// Area ≤ 256 with a verified 16-bit high-half multiply: `(((s + dd)·m) >> 16) >> k`.
+    MulHi { dd: u16, m: u16, k: u32 },
+    /// Area ≤ 256: `((s + dd)·ds) >> 23`, saturated for `x < vec_end`, truncated after.
+    Fixed { dd: u32, ds: u32, vec_end: usize },
+    /// 256 < area ≤ 2²³: `round_half_even(f32(s)·f)` for `x < vec_end`, in `f64` after.
+    Float { f: f32, d: f64, vec_end: usize },
+}
+
+impl MeanRule {
+    fn new(area: usize, w: usize) -> Option<Self> {
+        if area < 3 {
+            return None;
+        }
+        if area <= 256 {
+            let (dd, ds) = fixed_point(area);
+            Some(match mulhi_multiplier(area) {
+                Some((m, k)) => MeanRule::MulHi {
+                    dd: dd as u16,
+                    m,
+                    k,
+                },
+                None => MeanRule::Fixed {
+                    dd,
+                    ds,
+                    vec_end: w / 16 * 16,
+                },
+            })
+        } else if area <= 1 << 23 {
+            let d = 1.0 / area as f64;
+            Some(MeanRule::Float {
+                f: d as f32,
+                d,
+                vec_end: w / 8 * 8,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Pixels from `x = vec_end` on are computed by OpenCV's scalar tail (another rounding).
+    fn vec_end(self, w: usize) -> usize {
+        match self {
+            MeanRule::MulHi { .. } => w,
+            MeanRule::Fixed { vec_end, .. } | MeanRule::Float { vec_end, .. } => vec_end,
+        }
+    }
+
+    /// The mean of window sum `s` in column `x`.
+    #[inline(always)]
+    fn mean(self, s: u32, x: usize) -> u8 {
+        match self {
+            MeanRule::MulHi { dd, m, k } => mulhi(s as u16, dd, m, k),
+            MeanRule::Fixed { dd, ds, vec_end } => {
+                let q = ((s + dd) * ds) >> 23;
+                if x < vec_end {
+                    q.min(255) as u8
+                } else {
+                    q as u8
+                }
+            }
+            MeanRule::Float { f, d, vec_end } => {
+                if x < vec_end {
+                    super::saturate_u8_small(s as i32 as f32 * f)
+                } else {
+                    super::saturate_u8_f64(f64::from(s) * d)
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn mulhi(s: u16, dd: u16, m: u16, k: u32) -> u8 {
+    let t = s.wrapping_add(dd);
+    (((u32::from(t) * u32::from(m)) >> 16) as u16 >> k) as u8
+}
+
+/// The comparison: `BINARY`: `v + idelta > m ? 255 : 0`; `BINARY_INV` (`flip = 0xFF`): its
+/// complement.
+#[inline(always)]
+fn decide(v: u8, m: u8, idelta: i16, flip: u8) -> u8 {
+    let above = i16::from(v).wrapping_add(idelta) > i16::from(m);
+    u8::from(above).wrapping_neg() ^ flip
+}
+
+/// How the sum over `kw` padded column sums is assembled: the number of doubling levels to
+/// build, the `(level, offset)` of each term (largest first), and how many leading terms are
+/// widened to 32 bits one by one (`wide`; the others are summed in 16 bits first).
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct SumPlan {
+    levels: usize,
+    terms: Vec<(usize, usize)>,
+    wide: usize,
+}
+
+impl SumPlan {
+    /// The cheapest plan (a level is one pass over the row, a term one load in the fused pass, a
+    /// widening two instructions) whose terms fit 16 bits (`2ʲ · col_max ≤ 65535`). With
+    /// `extra = Some(e)` the sum is 32-bit: the trailing terms are summed in 16 bits as long as
+    /// their bound plus `e` fits. `None` when every plan has more than [`MAX_TERMS`] terms.
+    fn new(kw: usize, col_max: usize, extra: Option<usize>) -> Option<Self> {
+        let mut best: Option<(usize, SumPlan)> = None;
+        let mut j = 0usize;
+        while (1 << j) <= kw && (1usize << j) * col_max <= 0xFFFF {
+            let size = 1usize << j;
+            let mut terms = Vec::new();
+            let mut offset = 0;
+            for _ in 0..kw >> j {
+                terms.push((j, offset));
+                offset += size;
+            }
+            let rest = kw & (size - 1);
+            for b in (0..j).rev() {
+                if rest & (1 << b) != 0 {
+                    terms.push((b, offset));
+                    offset += 1 << b;
+                }
+            }
+            let wide = match extra {
+                None => 0,
+                Some(e) => {
+                    let bound = |from: usize| -> usize {
+                        terms[from..]
+                            .iter()
+                            .map(|&(l, _)| col_max << l)
+                            .sum::<usize>()
+                            + e
+                    };
+                    (0..terms.len())
+                        .find(|&g| bound(g) <= 0xFFFF)
+                        .unwrap_or(terms.len())
+                }
+            };
+            if terms.len() <= MAX_TERMS {
+                let cost = 2 * j + terms.len() + 2 * wide;
+                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                    best = Some((
+                        cost,
+                        SumPlan {
+                            levels: j,
+                            terms,
+                            wide,
+                        },
+                    ));
+                }
+            }
+            j += 1;
+        }
+        best.map(|(_, p)| p)
+    }
+}
+
+/// How the output of a non-constant window is computed.
+#[derive(Debug, Clone)]
+enum Finish {
+    /// 16-bit sums and OpenCV's 16-bit division ([`MeanRule::MulHi`]).
+    MulHi {
+        plan: SumPlan,
+        dd: u16,
+        m: u16,
+        k: u32,
+    },
+    /// 32-bit sums compared as `s + (d−1)/2 ≥ (src + δ)·d` (odd `d ≤ MAX_EXACT_AREA`).
+    Exact { plan: SumPlan, d: u32 },
+    /// Any window: sums from a 32-bit running sum, OpenCV's division ([`MeanRule::mean`]).
+    Prefix,
+}
+
+impl Finish {
+    fn new(kw: usize, kh: usize, rule: MeanRule) -> Self {
+        let area = kw * kh;
+        let col_max = kh * 255;
+        match rule {
+            MeanRule::MulHi { dd, m, k } => match SumPlan::new(kw, col_max, None) {
+                Some(plan) => Finish::MulHi { plan, dd, m, k },
+                None => Finish::Prefix,
+            },
+            MeanRule::Float { .. } if area % 2 == 1 && area <= MAX_EXACT_AREA => {
+                match SumPlan::new(kw, col_max, Some(area / 2)) {
+                    Some(plan) if (1..=3).contains(&plan.wide) => Finish::Exact {
+                        plan,
+                        d: area as u32,
+                    },
+                    _ => Finish::Prefix,
+                }
+            }
+            _ => Finish::Prefix,
+        }
+    }
+
+    fn levels(&self) -> usize {
+        match self {
+            Finish::MulHi { plan, .. } | Finish::Exact { plan, .. } => plan.levels,
+            Finish::Prefix => 0,
+        }
+    }
+}
+
+/// Lazily classified source rows.
+struct Classes<'a> {
+    nch: usize,
+    /// Per row and chunk: the chunk's value if all its pixels are equal, else [`MIXED`].
+    codes: &'a mut [u16],
+    /// Per row: not yet classified (0), classified without a constant chunk (1), with one (2).
+    state: &'a mut [u8],
+}
+
+impl<'a> Classes<'a> {
+    fn new(w: usize, h: usize, codes: &'a mut Vec<u16>, state: &'a mut Vec<u8>) -> Self {
+        let nch = w.div_ceil(CHUNK);
+        // Codes are written before they are read (state 0 = not classified).
+        if codes.len() < h * nch {
+            codes.resize(h * nch, MIXED);
+        }
+        state.clear();
+        state.resize(h, 0);
+        Classes {
+            nch,
+            codes: &mut codes[..h * nch],
+            state,
+        }
+    }
+
+    /// Classifies row `r` if needed; whether it has a constant chunk.
+    fn classify(&mut self, src: &[u8], w: usize, r: usize) -> bool {
+        if self.state[r] == 0 {
+            let codes = &mut self.codes[r * self.nch..(r + 1) * self.nch];
+            let row = &src[r * w..(r + 1) * w];
+            let mut chunks = row.chunks_exact(CHUNK);
+            let mut any = false;
+            for (code, ch) in codes.iter_mut().zip(&mut chunks) {
+                let f = ch[0];
+                // (An array comparison vectorises; a fold over the bytes does not, as well.)
+                let same = ch == [f; CHUNK];
+                *code = if same { u16::from(f) } else { MIXED };
+                any |= same;
+            }
+            let rest = chunks.remainder();
+            if let (Some(&f), Some(code)) = (rest.first(), codes.last_mut()) {
+                let same = rest.iter().all(|&x| x == f);
+                *code = if same { u16::from(f) } else { MIXED };
+                any |= same;
+            }
+            self.state[r] = 1 + u8::from(any);
+        }
+        self.state[r] == 2
+    }
+
+    fn row(&self, r: usize) -> &[u16] {
+        &self.codes[r * self.nch..(r + 1) * self.nch]
+    }
+}
+
+/// Working memory of the fast path, reusable across calls (nothing is allocated once it has
+/// served an image of the same size).
+#[derive(Debug, Clone, Default)]
+pub struct AdaptiveScratch {
+    codes: Vec<u16>,
+    state: Vec<u8>,
+    levels: Vec<Vec<u16>>,
+    prefix: Vec<u32>,
+    chunks: [Vec<u16>; 3],
+    run: Vec<u32>,
+}
+
+/// Whether [`adaptive_threshold_fast`] handles a `w × h` image with a `kw × kh` window.
+pub(super) fn is_supported(w: usize, h: usize, kw: usize, kh: usize) -> bool {
+    w > 0 && h > 0 && kw % 2 == 1 && kh % 2 == 1 && kh <= 257 && MeanRule::new(kw * kh, w).is_some()
+}
+
+/// Writes the adaptive-threshold bytes of `src` (`w × h`, row-major) for a `kw × kh` window (odd
+/// sides, `kh ≤ 257`, BORDER_REPLICATE, the comparison of the module docs with `idelta`) into
+/// `out`, row `y` at `out[y·stride ..][..w]`; `false` (nothing written) when
+/// [`is_supported`] does not hold or `out` is too short.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn adaptive_threshold_fast(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    (kw, kh): (usize, usize),
+    idelta: i16,
+    inverse: bool,
+    out: &mut [u8],
+    stride: usize,
+    scratch: &mut AdaptiveScratch,
+) -> bool {
+    if !is_supported(w, h, kw, kh)
+        || src.len() != w * h
+        || stride < w
+        || out.len() < (h - 1) * stride + w
+    {
+        return false;
+    }
+    let area = kw * kh;
+    let Some(rule) = MeanRule::new(area, w) else {
+        return false;
+    };
+    let finish = Finish::new(kw, kh, rule);
+    let flip = if inverse { 0xFF } else { 0 };
+    let (rx, ry) = (kw / 2, kh / 2);
+    let pw = w + kw - 1;
+    let vec_end = rule.vec_end(w);
+    let row_params = RowParams {
+        kw,
+        rule,
+        idelta,
+        flip,
+    };
+
+    // The output of a constant window of value v.
+    let constant: [u8; 256] =
+        std::array::from_fn(|v| decide(v as u8, rule.mean((area * v) as u32, 0), idelta, flip));
+
+    let mut classes = Classes::new(w, h, &mut scratch.codes, &mut scratch.state);
+    let nch = classes.nch;
+    // Chunks a window reaches on each side.
+    let kc = rx.div_ceil(CHUNK);
+
+    // levels[0]: the padded column sums (column x at index rx + x); levels[j]: 2^j columns.
+    let levels = &mut scratch.levels;
+    levels.resize_with(finish.levels() + 1, Vec::new);
+    for l in levels.iter_mut() {
+        l.clear();
+        l.resize(pw, 0);
+    }
+    let prefix = &mut scratch.prefix;
+    prefix.clear();
+    if matches!(finish, Finish::Prefix) {
+        prefix.resize(pw + 1, 0);
+    }
+    {
+        let col = &mut levels[0][rx..rx + w];
+        for k in 0..kh {
+            let r = (k as i64 - ry as i64).clamp(0, h as i64 - 1) as usize;
+            for (c, &p) in col.iter_mut().zip(&src[r * w..(r + 1) * w]) {
+                *c += u16::from(p);
+            }
+        }
+        pad(&mut levels[0], rx, w);
+    }
+
+    // Vertical runs: for each chunk, the common value of its horizontal neighbourhood in the
+    // last row entered and the number of consecutive rows it has lasted.
+    let [hcode, hnext, tmp] = &mut scratch.chunks;
+    for v in [&mut *hcode, &mut *hnext, &mut *tmp] {
+        v.clear();
+        v.resize(nch, MIXED);
+    }
+    let run = &mut scratch.run;
+    run.clear();
+    run.resize(nch, 0);
+    let mut next_row = 0usize;
+    for y in 0..h {
+        if y > 0 {
+            let add = (y + ry).min(h - 1);
+            let sub = (y - 1).saturating_sub(ry);
+            if add != sub {
+                let col = &mut levels[0][rx..rx + w];
+                let (ra, rs) = (&src[add * w..(add + 1) * w], &src[sub * w..(sub + 1) * w]);
+                if classes.state[add] == 2 && classes.state[sub] == 2 {
+                    update_columns_sparse(ra, rs, classes.row(add), classes.row(sub), col);
+                } else {
+                    update_columns(ra, rs, col);
+                }
+                pad(&mut levels[0], rx, w);
+            }
+        }
+        let (ya, yb) = (y.saturating_sub(ry), (y + ry).min(h - 1));
+        let line = &mut out[y * stride..][..w];
+        let srow = &src[y * w..(y + 1) * w];
+        // A probed row without a constant chunk makes every window of this row busy.
+        let probe = ya.div_ceil(kh) * kh;
+        if probe <= yb && !classes.classify(src, w, probe) {
+            dense_range(levels, prefix, &finish, &row_params, 0, srow, line);
+            continue;
+        }
+        if next_row < ya {
+            // Rows were skipped: the runs restart at the window's first row.
+            hcode.fill(MIXED);
+            run.fill(0);
+            next_row = ya;
+        }
+        while next_row <= yb {
+            let r = next_row;
+            classes.classify(src, w, r);
+            neighbourhood(classes.row(r), kc, hnext, tmp);
+            for ((run, code), &new) in run.iter_mut().zip(hcode.iter_mut()).zip(hnext.iter()) {
+                *run = if new == MIXED {
+                    0
+                } else if new == *code {
+                    *run + 1
+                } else {
+                    1
+                };
+                *code = new;
+            }
+            next_row += 1;
+        }
+        let need = (yb - ya + 1) as u32;
+        let is_const =
+            |c: usize| hcode[c] != MIXED && run[c] >= need && ((c + 1) * CHUNK).min(w) <= vec_end;
+        let mut c = 0;
+        while c < nch {
+            if is_const(c) {
+                let x0 = c * CHUNK;
+                let x1 = (x0 + CHUNK).min(w);
+                line[x0..x1].fill(constant[usize::from(hcode[c])]);
+                c += 1;
+                continue;
+            }
+            let c0 = c;
+            while c < nch && !is_const(c) {
+                c += 1;
+            }
+            let (x0, x1) = (c0 * CHUNK, (c * CHUNK).min(w));
+            dense_range(
+                levels,
+                prefix,
+                &finish,
+                &row_params,
+                x0,
+                &srow[x0..x1],
+                &mut line[x0..x1],
+            );
+        }
+    }
+    true
+}
+
+/// `out[c]` = the common classification of chunks `c − kc ..= c + kc` (clipped to the row), or
+/// [`MIXED`].
+fn neighbourhood(codes: &[u16], kc: usize, out: &mut [u16], prev: &mut [u16]) {
+    let n = codes.len();
+    out.copy_from_slice(codes);
+    if n < 2 {
+        return;
+    }
+    for _ in 0..kc {
+        prev.copy_from_slice(out);
+        let same = |a: u16, b: u16| if a == b { a } else { MIXED };
+        out[0] = same(prev[0], prev[1]);
+        out[n - 1] = same(prev[n - 2], prev[n - 1]);
+        for (((o, &a), &b), &c) in out[1..n - 1]
+            .iter_mut()
+            .zip(&prev[..n - 2])
+            .zip(&prev[1..n - 1])
+            .zip(&prev[2..])
+        {
+            *o = if a == b && b == c { b } else { MIXED };
+        }
+    }
+}
+
+/// Replicates the first and last column sums into the `rx` padding columns on each side.
+fn pad(l0: &mut [u16], rx: usize, w: usize) {
+    let (first, last) = (l0[rx], l0[rx + w - 1]);
+    l0[..rx].fill(first);
+    l0[rx + w..].fill(last);
+}
+
+/// `col[x] += add[x] − sub[x]` (the rows entering and leaving the window).
+fn update_columns(add: &[u8], sub: &[u8], col: &mut [u16]) {
+    for ((s, &a), &b) in col.iter_mut().zip(add).zip(sub) {
+        *s = s.wrapping_add(u16::from(a)).wrapping_sub(u16::from(b));
+    }
+}
+
+/// [`update_columns`], skipping chunks where both rows hold the same constant.
+fn update_columns_sparse(
+    add: &[u8],
+    sub: &[u8],
+    add_codes: &[u16],
+    sub_codes: &[u16],
+    col: &mut [u16],
+) {
+    let w = col.len();
+    let nch = add_codes.len();
+    let same = |c: usize| add_codes[c] != MIXED && add_codes[c] == sub_codes[c];
+    let mut c = 0;
+    while c < nch {
+        if same(c) {
+            c += 1;
+            continue;
+        }
+        let c0 = c;
+        while c < nch && !same(c) {
+            c += 1;
+        }
+        let (x0, x1) = (c0 * CHUNK, (c * CHUNK).min(w));
+        update_columns(&add[x0..x1], &sub[x0..x1], &mut col[x0..x1]);
+    }
+}
+
+/// What every output range of the image shares.
+struct RowParams {
+    kw: usize,
+    rule: MeanRule,
+    idelta: i16,
+    flip: u8,
+}
+
+/// Window sums, means and comparisons for the output columns `x0 .. x0 + out.len()` of the
+/// current row (`src`: the same columns of the source row).
+fn dense_range(
+    levels: &mut [Vec<u16>],
+    prefix: &mut [u32],
+    finish: &Finish,
+    p: &RowParams,
+    x0: usize,
+    src: &[u8],
+    out: &mut [u8],
+) {
+    let n = out.len();
+    let kw = p.kw;
+    let plan = match finish {
+        Finish::MulHi { plan, .. } | Finish::Exact { plan, .. } => plan,
+        Finish::Prefix => {
+            return dense_range_prefix(&levels[0], prefix, p, x0, src, out);
+        }
+    };
+    // Level j over padded indices x0 .. x0 + n + kw − 2^j.
+    for j in 1..=plan.levels {
+        let half = 1usize << (j - 1);
+        let end = x0 + n + kw - (1 << j);
+        let (lo, hi) = levels.split_at_mut(j);
+        let prev = &lo[j - 1];
+        let (a, b) = (&prev[x0..end], &prev[x0 + half..end + half]);
+        for ((o, &p), &q) in hi[0][x0..end].iter_mut().zip(a).zip(b) {
+            *o = p.wrapping_add(q);
+        }
+    }
+    let lv: &[Vec<u16>] = levels;
+    let term = |i: usize| -> &[u16] {
+        let (j, o) = plan.terms[i];
+        &lv[j][x0 + o..x0 + o + n]
+    };
+    match *finish {
+        Finish::MulHi { dd, m, k, .. } => {
+            macro_rules! go {
+                ($($n:literal),*) => {
+                    match plan.terms.len() {
+                        $($n => finish_mulhi::<$n>(
+                            std::array::from_fn(term), src, out, (dd, m, k), p.idelta, p.flip),)*
+                        _ => unreachable!("SumPlan keeps 1..=MAX_TERMS terms"),
+                    }
+                };
+            }
+            go!(1, 2, 3, 4, 5, 6, 7, 8)
+        }
+        Finish::Exact { d, .. } => {
+            let wide = plan.wide;
+            let narrow = |i: usize| term(wide + i);
+            // ge = s + (d − 1)/2 ≥ (v + δ)·d; BINARY_INV outputs 255 where ge holds.
+            let flip = !p.flip;
+            macro_rules! go {
+                ($(($g:literal, $r:literal)),*) => {
+                    match (wide, plan.terms.len() - wide) {
+                        $(($g, $r) => finish_exact::<$g, $r>(
+                            std::array::from_fn(term),
+                            std::array::from_fn(narrow),
+                            src, out, d, p.idelta, flip),)*
+                        _ => unreachable!("Finish::new accepts 1..=3 wide terms"),
+                    }
+                };
+            }
+            go!(
+                (1, 0),
+                (1, 1),
+                (1, 2),
+                (1, 3),
+                (1, 4),
+                (1, 5),
+                (1, 6),
+                (1, 7),
+                (2, 0),
+                (2, 1),
+                (2, 2),
+                (2, 3),
+                (2, 4),
+                (2, 5),
+                (2, 6),
+                (3, 0),
+                (3, 1),
+                (3, 2),
+                (3, 3),
+                (3, 4),
+                (3, 5)
+            )
+        }
+        Finish::Prefix => unreachable!("handled above"),
+    }
+}
+
+/// The fused pass for 16-bit sums.
+#[inline(always)]
+fn finish_mulhi<const N: usize>(
+    terms: [&[u16]; N],
+    src: &[u8],
+    out: &mut [u8],
+    (dd, m, k): (u16, u16, u32),
+    idelta: i16,
+    flip: u8,
+) {
+    let n = out.len();
+    let src = &src[..n];
+    let terms = terms.map(|t| &t[..n]);
+    for (i, (o, &v)) in out.iter_mut().zip(src).enumerate() {
+        let mut s = dd;
+        for t in &terms {
+            s = s.wrapping_add(t[i]);
+        }
+        let mean = (((u32::from(s) * u32::from(m)) >> 16) as u16 >> k) as u8;
+        *o = decide(v, mean, idelta, flip);
+    }
+}
+
+/// The fused pass for 32-bit sums with the exact-rounding comparison: `G` terms widened one by
+/// one, `R` summed in 16 bits (with `(d − 1)/2`) and widened once.
+#[inline(always)]
+fn finish_exact<const G: usize, const R: usize>(
+    wide: [&[u16]; G],
+    narrow: [&[u16]; R],
+    src: &[u8],
+    out: &mut [u8],
+    d: u32,
+    idelta: i16,
+    flip: u8,
+) {
+    let n = out.len();
+    let src = &src[..n];
+    let wide = wide.map(|t| &t[..n]);
+    let narrow = narrow.map(|t| &t[..n]);
+    let half = (d / 2) as u16;
+    let d = d as u16;
+    for (i, (o, &v)) in out.iter_mut().zip(src).enumerate() {
+        let mut low = half;
+        for t in &narrow {
+            low = low.wrapping_add(t[i]);
+        }
+        let mut s = u32::from(low);
+        for t in &wide {
+            s += u32::from(t[i]);
+        }
+        // u ≤ 0: always; u > 255: never (s + (d−1)/2 < 256·d). Clamped, u·d is a product of
+        // two 16-bit numbers (a single SSE2 multiply-add).
+        let u = (i16::from(v) + idelta).clamp(0, 256) as u16;
+        let ge = s >= u32::from(u) * u32::from(d);
+        *o = u8::from(ge).wrapping_neg() ^ flip;
+    }
+}
+
+/// [`dense_range`] without a [`SumPlan`]: window sums as differences of a 32-bit running sum
+/// (exact: every window sum fits), then OpenCV's division and the comparison.
+fn dense_range_prefix(
+    l0: &[u16],
+    prefix: &mut [u32],
+    p: &RowParams,
+    x0: usize,
+    src: &[u8],
+    out: &mut [u8],
+) {
+    let n = out.len();
+    let kw = p.kw;
+    let mut acc = 0u32;
+    prefix[0] = 0;
+    for (q, &c) in prefix[1..n + kw].iter_mut().zip(&l0[x0..x0 + n + kw - 1]) {
+        acc = acc.wrapping_add(u32::from(c));
+        *q = acc;
+    }
+    for (i, (o, &v)) in out.iter_mut().zip(src).enumerate() {
+        let s = prefix[i + kw].wrapping_sub(prefix[i]);
+        *o = decide(v, p.rule.mean(s, x0 + i), p.idelta, p.flip);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sum_plans_cover_the_window() {
+        for kh in [1usize, 3, 13, 23, 51, 101, 257] {
+            for kw in (1..=63).step_by(2) {
+                for extra in [None, Some(kw * kh / 2)] {
+                    let Some(p) = SumPlan::new(kw, kh * 255, extra) else {
+                        continue;
+                    };
+                    let mut covered = 0;
+                    for &(j, o) in &p.terms {
+                        assert_eq!(o, covered, "kw {kw} kh {kh}: {p:?}");
+                        assert!((1usize << j) * kh * 255 <= 0xFFFF);
+                        assert!(j <= p.levels);
+                        covered += 1 << j;
+                    }
+                    assert_eq!(covered, kw, "kw {kw} kh {kh}: {p:?}");
+                    if let Some(e) = extra {
+                        let narrow: usize = p.terms[p.wide..]
+                            .iter()
+                            .map(|&(j, _)| (kh * 255) << j)
+                            .sum();
+                        assert!(narrow + e <= 0xFFFF, "kw {kw} kh {kh}: {p:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The detector's default windows (3, 13, 23) take the two fused finishes.
+    #[test]
+    fn detector_windows_have_fused_finishes() {
+        for b in [3usize, 13] {
+            let rule = MeanRule::new(b * b, 1920).unwrap();
+            assert!(
+                matches!(Finish::new(b, b, rule), Finish::MulHi { .. }),
+                "{b}"
+            );
+        }
+        for b in [17usize, 23, 31] {
+            let rule = MeanRule::new(b * b, 1920).unwrap();
+            assert!(
+                matches!(Finish::new(b, b, rule), Finish::Exact { .. }),
+                "{b}"
+            );
+        }
+    }
+
+    /// OpenCV's float and double roundings of `s/d` are the exact rounding for every odd area up
+    /// to [`MAX_EXACT_AREA`] that a window can have here: all odd squares (square windows) and
+    /// every odd area up to 2001 (windows of one-row or one-column images), for every window sum.
+    #[test]
+    fn float_division_is_exact_rounding_for_odd_areas() {
+        let squares = (17..=127usize).step_by(2).map(|b| b * b);
+        let thin = (257..=2001usize).step_by(2);
+        for d in squares.chain(thin) {
+            assert!(d <= MAX_EXACT_AREA);
+            let MeanRule::Float { f, d: df, .. } = MeanRule::new(d, 8).unwrap() else {
+                panic!("area {d} is not on the float path");
+            };
+            for s in 0..=255 * d as u32 {
+                let exact = ((s as usize + d / 2) / d) as u8;
+                assert_eq!(
+                    super::super::saturate_u8_small(s as f32 * f),
+                    exact,
+                    "d {d} s {s}"
+                );
+                assert_eq!(
+                    super::super::saturate_u8_f64(f64::from(s) * df),
+                    exact,
+                    "d {d} s {s}"
+                );
+            }
+        }
+    }
+}
