@@ -380,35 +380,50 @@ impl<'a> Tracer<'a> {
 
     /// Raster scan; calls `done(points, start)` after each traced contour, whose points are
     /// `points[start..]`.
+    ///
+    /// Each row is read 64 pixels at a time as a bit mask of its foreground; the scan's events
+    /// are the starts of foreground runs (outer borders start there if the pixel is unmarked)
+    /// and the first background pixels after runs (hole borders start left of them unless that
+    /// pixel is marked "right"), in column order. Tracing only relabels foreground pixels, so a
+    /// mask stays valid while its row is scanned; the labels themselves are read when an event
+    /// is reached.
     fn scan<F: FnMut(&mut Vec<Point>, usize)>(&mut self, points: &mut Vec<Point>, mut done: F) {
         let pw = self.pw;
         // The last interior column; the scan, like OpenCV's, never starts anything at x = pw − 1.
-        let end = pw - 1;
+        let last = pw - 2;
         for y in 1..self.ph - 1 {
             let row0 = y * pw;
-            let mut x = 1usize;
-            loop {
-                // Start of a run of foreground: its left neighbour is background.
-                x = next_nonzero(&self.labels[row0..row0 + end], x);
-                if x >= end {
-                    break;
+            // Foreground bit of the column left of the current block.
+            let mut carry = 0u64;
+            let mut base = 0usize;
+            while base <= last {
+                let nz = foreground_mask(&self.labels[row0 + base..row0 + pw]);
+                let shifted = (nz << 1) | carry;
+                carry = nz >> 63;
+                let mut events = (nz ^ shifted) & columns_up_to(last - base);
+                base += 64;
+                if events == 0 {
+                    continue;
                 }
-                if self.labels[row0 + x] == FG {
-                    let start = points.len();
-                    self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
-                    done(points, start);
+                let block = base - 64;
+                while events != 0 {
+                    let j = events.trailing_zeros() as usize;
+                    events &= events - 1;
+                    let x = block + j;
+                    if nz >> j & 1 == 1 {
+                        // Start of a run of foreground: its left neighbour is background.
+                        if self.labels[row0 + x] == FG {
+                            let start = points.len();
+                            self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
+                            done(points, start);
+                        }
+                    } else if self.labels[row0 + x - 1] != RIGHT {
+                        // The first background pixel after a run.
+                        let start = points.len();
+                        self.trace(row0 + x - 1, x as i32 - 2, y as i32 - 1, true, points);
+                        done(points, start);
+                    }
                 }
-                // End of the run: the first background pixel (the right padding is background).
-                let b = next_zero(&self.labels[row0..row0 + pw], x + 1);
-                if b > end {
-                    break;
-                }
-                if self.labels[row0 + b - 1] != RIGHT {
-                    let start = points.len();
-                    self.trace(row0 + b - 1, b as i32 - 2, y as i32 - 1, true, points);
-                    done(points, start);
-                }
-                x = b + 1;
             }
         }
     }
@@ -475,66 +490,43 @@ impl<'a> Tracer<'a> {
     }
 }
 
+/// Bits `0 ..= k` set (all 64 for `k ≥ 63`).
 #[inline]
-fn load8(c: &[u8]) -> u64 {
-    u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]])
+fn columns_up_to(k: usize) -> u64 {
+    if k >= 63 { u64::MAX } else { (2u64 << k) - 1 }
 }
 
-/// Index of the first nonzero byte of `row` at or after `i`, or `row.len()`.
+/// Bit `j` set iff `row[j]` is nonzero, for the first 64 bytes of `row` (missing bytes count as
+/// zero).
 #[inline]
-fn next_nonzero(row: &[u8], mut i: usize) -> usize {
-    if i < row.len() && row[i] != 0 {
-        return i;
-    }
-    if i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        if w != 0 {
-            return i + (w.trailing_zeros() / 8) as usize;
+fn foreground_mask(row: &[u8]) -> u64 {
+    if let Some(block) = row.get(..64) {
+        let mut words = [0u64; 8];
+        for (w, c) in words.iter_mut().zip(block.chunks_exact(8)) {
+            *w = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
         }
-        i += 8;
-    }
-    // Long background stretches: 32 bytes per step.
-    while i + 32 <= row.len() {
-        let c = &row[i..i + 32];
-        if (load8(&c[0..8]) | load8(&c[8..16]) | load8(&c[16..24]) | load8(&c[24..32])) != 0 {
-            break;
+        if words.iter().fold(0, |a, &w| a | w) == 0 {
+            return 0;
         }
-        i += 32;
+        words
+            .iter()
+            .enumerate()
+            .fold(0, |m, (k, &w)| m | byte_flags(w) << (8 * k))
+    } else {
+        let mut padded = [0u8; 64];
+        padded[..row.len()].copy_from_slice(row);
+        foreground_mask(&padded)
     }
-    while i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        if w != 0 {
-            return i + (w.trailing_zeros() / 8) as usize;
-        }
-        i += 8;
-    }
-    while i < row.len() && row[i] == 0 {
-        i += 1;
-    }
-    i
 }
 
-/// Index of the first zero byte of `row` at or after `i`, or `row.len()`.
-#[inline]
-fn next_zero(row: &[u8], mut i: usize) -> usize {
-    const LO: u64 = 0x0101_0101_0101_0101;
-    const HI: u64 = 0x8080_8080_8080_8080;
-    if i < row.len() && row[i] == 0 {
-        return i;
-    }
-    while i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        // Lowest set high bit marks the first zero byte (borrows only corrupt higher bytes).
-        let z = w.wrapping_sub(LO) & !w & HI;
-        if z != 0 {
-            return i + (z.trailing_zeros() / 8) as usize;
-        }
-        i += 8;
-    }
-    while i < row.len() && row[i] != 0 {
-        i += 1;
-    }
-    i
+/// Bit `i` set iff byte `i` of `w` (little-endian) is nonzero.
+#[inline(always)]
+fn byte_flags(w: u64) -> u64 {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    // High bit of each byte: set iff the byte is nonzero (no carries between bytes).
+    let high = (((w & LOW7) + LOW7) | w) & !LOW7;
+    // Gather the eight high bits into the top byte.
+    (high >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56
 }
 
 #[cfg(test)]
@@ -556,18 +548,23 @@ mod tests {
     }
 
     #[test]
-    fn scanners_find_the_first_byte() {
-        let mut row = vec![0u8; 40];
-        for k in 0..40 {
-            row.iter_mut().for_each(|v| *v = 0);
-            row[k] = 7;
-            assert_eq!(next_nonzero(&row, 0), k);
-            assert_eq!(next_nonzero(&row, k + 1), 40);
-            row.iter_mut().for_each(|v| *v = 3);
-            row[k] = 0;
-            assert_eq!(next_zero(&row, 0), k);
-            assert_eq!(next_zero(&row, k + 1), 40);
+    fn foreground_masks() {
+        for k in 0..64 {
+            for v in [1u8, 0x7F, 0x80, 0xFF] {
+                let mut row = vec![0u8; 64];
+                row[k] = v;
+                assert_eq!(foreground_mask(&row), 1 << k);
+                let mut full = vec![3u8; 64];
+                full[k] = 0;
+                assert_eq!(foreground_mask(&full), !(1u64 << k));
+                assert_eq!(foreground_mask(&row[..k + 1]), 1 << k, "short row");
+            }
         }
+        assert_eq!(foreground_mask(&[]), 0);
+        assert_eq!(columns_up_to(0), 1);
+        assert_eq!(columns_up_to(62), u64::MAX >> 1);
+        assert_eq!(columns_up_to(63), u64::MAX);
+        assert_eq!(columns_up_to(500), u64::MAX);
     }
 
     #[test]

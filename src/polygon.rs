@@ -87,17 +87,19 @@ pub fn approx_poly_dp_into(
         for _ in 0..init_iters {
             pos = (pos + right_start) % count;
             start_pt = src[pos];
+            // Points pos+1 … count−1, then 0 … pos−1: `j` counts from 1.
             let mut max_dist = 0.0f64;
-            let mut p = next(pos);
-            for j in 1..count {
-                let pt = src[p];
-                p = next(p);
-                let dx = (pt.x - start_pt.x) as f64;
-                let dy = (pt.y - start_pt.y) as f64;
-                let dist = dx * dx + dy * dy;
-                if dist > max_dist {
-                    max_dist = dist;
-                    right_start = j;
+            let mut j = 1usize;
+            for part in [&src[pos + 1..], &src[..pos]] {
+                for pt in part {
+                    let dx = (pt.x - start_pt.x) as f64;
+                    let dy = (pt.y - start_pt.y) as f64;
+                    let dist = dx * dx + dy * dy;
+                    if dist > max_dist {
+                        max_dist = dist;
+                        right_start = j;
+                    }
+                    j += 1;
                 }
             }
             le_eps = max_dist <= eps;
@@ -117,7 +119,7 @@ pub fn approx_poly_dp_into(
     while let Some((s_start, s_end)) = stack.pop() {
         let end_pt = src[s_end];
         let start_pt = src[s_start];
-        let mut pos = next(s_start);
+        let pos = next(s_start);
         let le_eps;
         if pos != s_end {
             let dx = (end_pt.x - start_pt.x) as f64;
@@ -129,25 +131,31 @@ pub fn approx_poly_dp_into(
                     "approx_poly_dp: degenerate slice".into(),
                 ));
             }
+            // The inner points, pos … s_end−1 cyclically, as at most two runs.
+            let (first, second) = if pos <= s_end {
+                (pos..s_end, 0..0)
+            } else {
+                (pos..count, 0..s_end)
+            };
             let mut max_d = 0.0f64;
-            while pos != s_end {
-                let pt = src[pos];
-                let here = pos;
-                pos = next(pos);
-                let px = pt.x - start_pt.x;
-                let py = pt.y - start_pt.y;
-                let projection = px as f64 * dx + py as f64 * dy;
-                let d = if projection < 0.0 {
-                    sq_len(px, py) * segment_len_2
-                } else if projection > segment_len_2 {
-                    sq_len(pt.x - end_pt.x, pt.y - end_pt.y) * segment_len_2
-                } else {
-                    let dist = py as f64 * dx - px as f64 * dy;
-                    dist * dist
-                };
-                if d > max_d {
-                    max_d = d;
-                    right_start = here;
+            for run in [first, second] {
+                let base = run.start;
+                for (k, pt) in src[run].iter().enumerate() {
+                    let px = pt.x - start_pt.x;
+                    let py = pt.y - start_pt.y;
+                    let projection = px as f64 * dx + py as f64 * dy;
+                    let d = if projection < 0.0 {
+                        sq_len(px, py) * segment_len_2
+                    } else if projection > segment_len_2 {
+                        sq_len(pt.x - end_pt.x, pt.y - end_pt.y) * segment_len_2
+                    } else {
+                        let dist = py as f64 * dx - px as f64 * dy;
+                        dist * dist
+                    };
+                    if d > max_d {
+                        max_d = d;
+                        right_start = base + k;
+                    }
                 }
             }
             le_eps = max_d <= eps * segment_len_2;

@@ -33,6 +33,10 @@ use super::blur::{fixed_point, mulhi_multiplier};
 const CHUNK: usize = 16;
 /// Classification of a chunk whose pixels are not all equal.
 const MIXED: u16 = 256;
+/// Shortest run of constant chunks filled from the table.
+const MIN_CONST_RUN: usize = 3;
+/// Output rows that share one constant-window plan.
+const TILE_ROWS: usize = 8;
 /// At most this many shifted `Lⱼ` per window sum (the fused pass is monomorphised per count).
 const MAX_TERMS: usize = 8;
 /// Largest odd area for which the exact-rounding comparison is used (see the module docs; the
@@ -305,7 +309,7 @@ pub struct AdaptiveScratch {
     levels: Vec<Vec<u16>>,
     prefix: Vec<u32>,
     chunks: [Vec<u16>; 3],
-    run: Vec<u32>,
+    segments: Vec<(usize, usize, Option<u8>)>,
 }
 
 /// Whether [`adaptive_threshold_fast`] handles a `w × h` image with a `kw × kh` window.
@@ -384,92 +388,102 @@ pub(super) fn adaptive_threshold_fast(
         pad(&mut levels[0], rx, w);
     }
 
-    // Vertical runs: for each chunk, the common value of its horizontal neighbourhood in the
-    // last row entered and the number of consecutive rows it has lasted.
-    let [hcode, hnext, tmp] = &mut scratch.chunks;
-    for v in [&mut *hcode, &mut *hnext, &mut *tmp] {
+    let [vcode, hcode, tmp] = &mut scratch.chunks;
+    for v in [&mut *vcode, &mut *hcode, &mut *tmp] {
         v.clear();
         v.resize(nch, MIXED);
     }
-    let run = &mut scratch.run;
-    run.clear();
-    run.resize(nch, 0);
-    let mut next_row = 0usize;
-    for y in 0..h {
-        if y > 0 {
-            let add = (y + ry).min(h - 1);
-            let sub = (y - 1).saturating_sub(ry);
-            if add != sub {
-                let col = &mut levels[0][rx..rx + w];
-                let (ra, rs) = (&src[add * w..(add + 1) * w], &src[sub * w..(sub + 1) * w]);
-                if classes.state[add] == 2 && classes.state[sub] == 2 {
-                    update_columns_sparse(ra, rs, classes.row(add), classes.row(sub), col);
-                } else {
-                    update_columns(ra, rs, col);
+    let segments = &mut scratch.segments;
+    // Chunks whose output may come from the table (none beyond `vec_end`, see MeanRule).
+    let const_chunks = (vec_end / CHUNK).min(nch) + usize::from(vec_end >= w && w % CHUNK != 0);
+    for y0 in (0..h).step_by(TILE_ROWS) {
+        let y1 = (y0 + TILE_ROWS).min(h);
+        // The source rows the windows of output rows y0..y1 cover.
+        let (ea, eb) = (y0.saturating_sub(ry), (y1 - 1 + ry).min(h - 1));
+        segments.clear();
+        // A probed row without a constant chunk makes every window of these rows busy.
+        let probe = (ea + eb) / 2;
+        if classes.classify(src, w, probe) {
+            // Per chunk: the value common to all source rows of the windows, then to the chunks
+            // the windows reach on either side.
+            vcode.copy_from_slice(classes.row(probe));
+            for r in ea..=eb {
+                classes.classify(src, w, r);
+                for (v, &c) in vcode.iter_mut().zip(classes.row(r)) {
+                    *v = if *v == c { c } else { MIXED };
                 }
-                pad(&mut levels[0], rx, w);
             }
+            neighbourhood(vcode, kc, hcode, tmp);
+            hcode[const_chunks..].fill(MIXED);
+            plan_segments(hcode, &constant, w, segments);
+        } else {
+            segments.push((0, w, None));
         }
-        let (ya, yb) = (y.saturating_sub(ry), (y + ry).min(h - 1));
-        let line = &mut out[y * stride..][..w];
-        let srow = &src[y * w..(y + 1) * w];
-        // A probed row without a constant chunk makes every window of this row busy.
-        let probe = ya.div_ceil(kh) * kh;
-        if probe <= yb && !classes.classify(src, w, probe) {
-            dense_range(levels, prefix, &finish, &row_params, 0, srow, line);
-            continue;
-        }
-        if next_row < ya {
-            // Rows were skipped: the runs restart at the window's first row.
-            hcode.fill(MIXED);
-            run.fill(0);
-            next_row = ya;
-        }
-        while next_row <= yb {
-            let r = next_row;
-            classes.classify(src, w, r);
-            neighbourhood(classes.row(r), kc, hnext, tmp);
-            for ((run, code), &new) in run.iter_mut().zip(hcode.iter_mut()).zip(hnext.iter()) {
-                *run = if new == MIXED {
-                    0
-                } else if new == *code {
-                    *run + 1
-                } else {
-                    1
-                };
-                *code = new;
+        for y in y0..y1 {
+            if y > 0 {
+                let add = (y + ry).min(h - 1);
+                let sub = (y - 1).saturating_sub(ry);
+                if add != sub {
+                    let (ra, rs) = (&src[add * w..(add + 1) * w], &src[sub * w..(sub + 1) * w]);
+                    update_columns(ra, rs, &mut levels[0][rx..rx + w]);
+                    pad(&mut levels[0], rx, w);
+                }
             }
-            next_row += 1;
-        }
-        let need = (yb - ya + 1) as u32;
-        let is_const =
-            |c: usize| hcode[c] != MIXED && run[c] >= need && ((c + 1) * CHUNK).min(w) <= vec_end;
-        let mut c = 0;
-        while c < nch {
-            if is_const(c) {
-                let x0 = c * CHUNK;
-                let x1 = (x0 + CHUNK).min(w);
-                line[x0..x1].fill(constant[usize::from(hcode[c])]);
-                c += 1;
-                continue;
+            let line = &mut out[y * stride..][..w];
+            let srow = &src[y * w..(y + 1) * w];
+            for &(x0, x1, fill) in segments.iter() {
+                match fill {
+                    Some(v) => line[x0..x1].fill(v),
+                    None => dense_range(
+                        levels,
+                        prefix,
+                        &finish,
+                        &row_params,
+                        x0,
+                        &srow[x0..x1],
+                        &mut line[x0..x1],
+                    ),
+                }
             }
-            let c0 = c;
-            while c < nch && !is_const(c) {
-                c += 1;
-            }
-            let (x0, x1) = (c0 * CHUNK, (c * CHUNK).min(w));
-            dense_range(
-                levels,
-                prefix,
-                &finish,
-                &row_params,
-                x0,
-                &srow[x0..x1],
-                &mut line[x0..x1],
-            );
         }
     }
     true
+}
+
+/// Splits a row into segments `(x0, x1, fill)`: runs of at least [`MIN_CONST_RUN`] chunks whose
+/// windows are all constant (`codes[c] != MIXED`) with one output value become `Some(value)`,
+/// everything between them `None` (computed; a dense pass over a few more pixels costs less
+/// than starting one more).
+fn plan_segments(
+    codes: &[u16],
+    constant: &[u8; 256],
+    w: usize,
+    out: &mut Vec<(usize, usize, Option<u8>)>,
+) {
+    let nch = codes.len();
+    let value = |c: usize| (codes[c] != MIXED).then(|| constant[usize::from(codes[c])]);
+    let mut dense_from = 0;
+    let mut c = 0;
+    while c < nch {
+        let Some(v) = value(c) else {
+            c += 1;
+            continue;
+        };
+        let a = c;
+        while c < nch && value(c) == Some(v) {
+            c += 1;
+        }
+        if c - a >= MIN_CONST_RUN {
+            if a > dense_from {
+                out.push((dense_from * CHUNK, a * CHUNK, None));
+            }
+            out.push((a * CHUNK, (c * CHUNK).min(w), Some(v)));
+            dense_from = c;
+        }
+    }
+    if dense_from < nch {
+        out.push((dense_from * CHUNK, w, None));
+    }
 }
 
 /// `out[c]` = the common classification of chunks `c − kc ..= c + kc` (clipped to the row), or
@@ -507,32 +521,6 @@ fn pad(l0: &mut [u16], rx: usize, w: usize) {
 fn update_columns(add: &[u8], sub: &[u8], col: &mut [u16]) {
     for ((s, &a), &b) in col.iter_mut().zip(add).zip(sub) {
         *s = s.wrapping_add(u16::from(a)).wrapping_sub(u16::from(b));
-    }
-}
-
-/// [`update_columns`], skipping chunks where both rows hold the same constant.
-fn update_columns_sparse(
-    add: &[u8],
-    sub: &[u8],
-    add_codes: &[u16],
-    sub_codes: &[u16],
-    col: &mut [u16],
-) {
-    let w = col.len();
-    let nch = add_codes.len();
-    let same = |c: usize| add_codes[c] != MIXED && add_codes[c] == sub_codes[c];
-    let mut c = 0;
-    while c < nch {
-        if same(c) {
-            c += 1;
-            continue;
-        }
-        let c0 = c;
-        while c < nch && !same(c) {
-            c += 1;
-        }
-        let (x0, x1) = (c0 * CHUNK, (c * CHUNK).min(w));
-        update_columns(&add[x0..x1], &sub[x0..x1], &mut col[x0..x1]);
     }
 }
 
