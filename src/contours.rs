@@ -52,8 +52,10 @@ use crate::geometry::Point;
 
 /// Background.
 const BG: u8 = 0;
-/// Foreground not (yet) on a traced border (OpenCV: value 1 after its `threshold`).
-const FG: u8 = 1;
+/// Foreground not (yet) on a traced border (OpenCV: value 1 after its `threshold`; 255 here, so
+/// that a thresholded image can be written straight into the label buffer, see
+/// [`ContourFinder::padded_buffer`]).
+pub const FG: u8 = 255;
 /// Foreground on a traced border (OpenCV: `nbd`).
 const VISITED: u8 = 2;
 /// Foreground on a traced border whose east neighbour was examined and is background
@@ -199,6 +201,9 @@ pub struct ContourFinder {
     labels: Vec<u8>,
     /// Scratch points of the contour being traced (visitor API).
     scratch: Vec<Point>,
+    /// The size of the image handed out by [`padded_buffer`](Self::padded_buffer), until it is
+    /// traced.
+    written: Option<(usize, usize)>,
 }
 
 impl ContourFinder {
@@ -217,22 +222,9 @@ impl ContourFinder {
         out: &mut Contours,
     ) -> Result<(), Error> {
         out.clear();
-        let Some(mut tracer) = self.prepare(binary)? else {
-            return Ok(());
-        };
-        let points = &mut out.points;
-        let spans = &mut out.spans;
-        let mut seq = 0usize;
-        tracer.scan(points, |points, start| {
-            let len = points.len() - start;
-            if len >= min_len && len <= max_len {
-                spans.push((start, seq));
-            } else {
-                points.truncate(start);
-            }
-            seq += 1;
-        });
-        out.total = seq;
+        if let Some(tracer) = self.prepare(binary)? {
+            trace_filtered(tracer, min_len, max_len, out);
+        }
         Ok(())
     }
 
@@ -257,40 +249,109 @@ impl ContourFinder {
         Ok(count)
     }
 
-    /// Copies `binary` into the padded label image; `None` for an empty image.
-    fn prepare(&mut self, binary: &GrayImage) -> Result<Option<Tracer<'_>>, Error> {
-        let (w, h) = binary.dimensions();
+    /// The label buffer for a `w × h` binary image that the caller writes itself (saving the
+    /// copy [`find`](Self::find) makes): `(w + 2) × (h + 2)` bytes, row stride `w + 2`, pixel
+    /// `(x, y)` at index `(y + 1)·(w + 2) + x + 1`. Write [`FG`] (255) for foreground and 0 for
+    /// background into every pixel, then call [`find_written`](Self::find_written). (Other
+    /// values give unspecified contours, never a panic; the one-pixel frame is cleared before
+    /// tracing.) An empty image gives an empty buffer.
+    pub fn padded_buffer(&mut self, w: u32, h: u32) -> Result<&mut [u8], Error> {
+        let (pw, ph) = self.allocate(w, h)?;
+        self.written = Some((pw, ph));
+        Ok(&mut self.labels[..pw * ph])
+    }
+
+    /// [`find`](Self::find) on the image written through [`padded_buffer`](Self::padded_buffer).
+    /// Errors: `InvalidArgument` if no buffer was handed out since the last trace.
+    pub fn find_written(
+        &mut self,
+        min_len: usize,
+        max_len: usize,
+        out: &mut Contours,
+    ) -> Result<(), Error> {
+        out.clear();
+        let (pw, ph) = self.written.take().ok_or_else(|| {
+            Error::InvalidArgument("find_written: no image was written (padded_buffer)".into())
+        })?;
+        if pw <= 2 || ph <= 2 {
+            return Ok(());
+        }
+        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        let tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
+        trace_filtered(tracer, min_len, max_len, out);
+        Ok(())
+    }
+
+    /// Sizes the label buffer for a `w × h` image; returns the padded size.
+    fn allocate(&mut self, w: u32, h: u32) -> Result<(usize, usize), Error> {
         if w > MAX_SIDE || h > MAX_SIDE {
             return Err(Error::InvalidArgument(format!(
                 "find_contours: image {w}×{h} is larger than OpenCV's limit of {MAX_SIDE} per side"
             )));
         }
         if w == 0 || h == 0 {
-            return Ok(None);
+            return Ok((w as usize, h as usize));
         }
-        let (w, h) = (w as usize, h as usize);
-        let pw = w + 2;
-        let ph = h + 2;
+        let (pw, ph) = (w as usize + 2, h as usize + 2);
         let total = pw
             .checked_mul(ph)
             .ok_or_else(|| Error::InvalidArgument("find_contours: image too large".into()))?;
-        // Every byte is rewritten below, so only growth pays for zeroing.
-        self.labels.resize(total, BG);
-        self.labels[..pw].fill(BG);
-        self.labels[(ph - 1) * pw..].fill(BG);
+        // Every byte is rewritten by the callers, so only growth pays for zeroing.
+        if self.labels.len() < total {
+            self.labels.resize(total, BG);
+        }
+        Ok((pw, ph))
+    }
+
+    /// Copies `binary` into the padded label image; `None` for an empty image.
+    fn prepare(&mut self, binary: &GrayImage) -> Result<Option<Tracer<'_>>, Error> {
+        self.written = None;
+        let (w, h) = binary.dimensions();
+        let (pw, ph) = self.allocate(w, h)?;
+        if w == 0 || h == 0 {
+            return Ok(None);
+        }
+        let w = w as usize;
+        let labels = &mut self.labels[..pw * ph];
         let src = binary.as_raw();
-        for (dst, row) in self.labels[pw..(ph - 1) * pw]
+        for (dst, row) in labels[pw..(ph - 1) * pw]
             .chunks_exact_mut(pw)
             .zip(src.chunks_exact(w))
         {
-            dst[0] = BG;
-            dst[w + 1] = BG;
             for (d, &s) in dst[1..=w].iter_mut().zip(row) {
-                *d = (s != 0) as u8;
+                *d = u8::from(s != 0).wrapping_neg();
             }
         }
-        Ok(Some(Tracer::new(&mut self.labels, pw, ph)))
+        clear_frame(labels, pw, ph);
+        Ok(Some(Tracer::new(labels, pw, ph)))
     }
+}
+
+/// Sets the one-pixel frame of a `pw × ph` label image to background.
+fn clear_frame(labels: &mut [u8], pw: usize, ph: usize) {
+    labels[..pw].fill(BG);
+    labels[(ph - 1) * pw..].fill(BG);
+    for row in labels.chunks_exact_mut(pw) {
+        row[0] = BG;
+        row[pw - 1] = BG;
+    }
+}
+
+/// Traces every contour and keeps in `out` those with `min_len <= len <= max_len` points.
+fn trace_filtered(mut tracer: Tracer<'_>, min_len: usize, max_len: usize, out: &mut Contours) {
+    let points = &mut out.points;
+    let spans = &mut out.spans;
+    let mut seq = 0usize;
+    tracer.scan(points, |points, start| {
+        let len = points.len() - start;
+        if len >= min_len && len <= max_len {
+            spans.push((start, seq));
+        } else {
+            points.truncate(start);
+        }
+        seq += 1;
+    });
+    out.total = seq;
 }
 
 /// The border follower over a padded label image.
@@ -319,35 +380,50 @@ impl<'a> Tracer<'a> {
 
     /// Raster scan; calls `done(points, start)` after each traced contour, whose points are
     /// `points[start..]`.
+    ///
+    /// Each row is read 64 pixels at a time as a bit mask of its foreground; the scan's events
+    /// are the starts of foreground runs (outer borders start there if the pixel is unmarked)
+    /// and the first background pixels after runs (hole borders start left of them unless that
+    /// pixel is marked "right"), in column order. Tracing only relabels foreground pixels, so a
+    /// mask stays valid while its row is scanned; the labels themselves are read when an event
+    /// is reached.
     fn scan<F: FnMut(&mut Vec<Point>, usize)>(&mut self, points: &mut Vec<Point>, mut done: F) {
         let pw = self.pw;
         // The last interior column; the scan, like OpenCV's, never starts anything at x = pw − 1.
-        let end = pw - 1;
+        let last = pw - 2;
         for y in 1..self.ph - 1 {
             let row0 = y * pw;
-            let mut x = 1usize;
-            loop {
-                // Start of a run of foreground: its left neighbour is background.
-                x = next_nonzero(&self.labels[row0..row0 + end], x);
-                if x >= end {
-                    break;
+            // Foreground bit of the column left of the current block.
+            let mut carry = 0u64;
+            let mut base = 0usize;
+            while base <= last {
+                let nz = foreground_mask(&self.labels[row0 + base..row0 + pw]);
+                let shifted = (nz << 1) | carry;
+                carry = nz >> 63;
+                let mut events = (nz ^ shifted) & columns_up_to(last - base);
+                base += 64;
+                if events == 0 {
+                    continue;
                 }
-                if self.labels[row0 + x] == FG {
-                    let start = points.len();
-                    self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
-                    done(points, start);
+                let block = base - 64;
+                while events != 0 {
+                    let j = events.trailing_zeros() as usize;
+                    events &= events - 1;
+                    let x = block + j;
+                    if nz >> j & 1 == 1 {
+                        // Start of a run of foreground: its left neighbour is background.
+                        if self.labels[row0 + x] == FG {
+                            let start = points.len();
+                            self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
+                            done(points, start);
+                        }
+                    } else if self.labels[row0 + x - 1] != RIGHT {
+                        // The first background pixel after a run.
+                        let start = points.len();
+                        self.trace(row0 + x - 1, x as i32 - 2, y as i32 - 1, true, points);
+                        done(points, start);
+                    }
                 }
-                // End of the run: the first background pixel (the right padding is background).
-                let b = next_zero(&self.labels[row0..row0 + pw], x + 1);
-                if b > end {
-                    break;
-                }
-                if self.labels[row0 + b - 1] != RIGHT {
-                    let start = points.len();
-                    self.trace(row0 + b - 1, b as i32 - 2, y as i32 - 1, true, points);
-                    done(points, start);
-                }
-                x = b + 1;
             }
         }
     }
@@ -414,66 +490,43 @@ impl<'a> Tracer<'a> {
     }
 }
 
+/// Bits `0 ..= k` set (all 64 for `k ≥ 63`).
 #[inline]
-fn load8(c: &[u8]) -> u64 {
-    u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]])
+fn columns_up_to(k: usize) -> u64 {
+    if k >= 63 { u64::MAX } else { (2u64 << k) - 1 }
 }
 
-/// Index of the first nonzero byte of `row` at or after `i`, or `row.len()`.
+/// Bit `j` set iff `row[j]` is nonzero, for the first 64 bytes of `row` (missing bytes count as
+/// zero).
 #[inline]
-fn next_nonzero(row: &[u8], mut i: usize) -> usize {
-    if i < row.len() && row[i] != 0 {
-        return i;
-    }
-    if i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        if w != 0 {
-            return i + (w.trailing_zeros() / 8) as usize;
+fn foreground_mask(row: &[u8]) -> u64 {
+    if let Some(block) = row.get(..64) {
+        let mut words = [0u64; 8];
+        for (w, c) in words.iter_mut().zip(block.chunks_exact(8)) {
+            *w = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
         }
-        i += 8;
-    }
-    // Long background stretches: 32 bytes per step.
-    while i + 32 <= row.len() {
-        let c = &row[i..i + 32];
-        if (load8(&c[0..8]) | load8(&c[8..16]) | load8(&c[16..24]) | load8(&c[24..32])) != 0 {
-            break;
+        if words.iter().fold(0, |a, &w| a | w) == 0 {
+            return 0;
         }
-        i += 32;
+        words
+            .iter()
+            .enumerate()
+            .fold(0, |m, (k, &w)| m | byte_flags(w) << (8 * k))
+    } else {
+        let mut padded = [0u8; 64];
+        padded[..row.len()].copy_from_slice(row);
+        foreground_mask(&padded)
     }
-    while i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        if w != 0 {
-            return i + (w.trailing_zeros() / 8) as usize;
-        }
-        i += 8;
-    }
-    while i < row.len() && row[i] == 0 {
-        i += 1;
-    }
-    i
 }
 
-/// Index of the first zero byte of `row` at or after `i`, or `row.len()`.
-#[inline]
-fn next_zero(row: &[u8], mut i: usize) -> usize {
-    const LO: u64 = 0x0101_0101_0101_0101;
-    const HI: u64 = 0x8080_8080_8080_8080;
-    if i < row.len() && row[i] == 0 {
-        return i;
-    }
-    while i + 8 <= row.len() {
-        let w = load8(&row[i..i + 8]);
-        // Lowest set high bit marks the first zero byte (borrows only corrupt higher bytes).
-        let z = w.wrapping_sub(LO) & !w & HI;
-        if z != 0 {
-            return i + (z.trailing_zeros() / 8) as usize;
-        }
-        i += 8;
-    }
-    while i < row.len() && row[i] != 0 {
-        i += 1;
-    }
-    i
+/// Bit `i` set iff byte `i` of `w` (little-endian) is nonzero.
+#[inline(always)]
+fn byte_flags(w: u64) -> u64 {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    // High bit of each byte: set iff the byte is nonzero (no carries between bytes).
+    let high = (((w & LOW7) + LOW7) | w) & !LOW7;
+    // Gather the eight high bits into the top byte.
+    (high >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56
 }
 
 #[cfg(test)]
@@ -495,18 +548,23 @@ mod tests {
     }
 
     #[test]
-    fn scanners_find_the_first_byte() {
-        let mut row = vec![0u8; 40];
-        for k in 0..40 {
-            row.iter_mut().for_each(|v| *v = 0);
-            row[k] = 7;
-            assert_eq!(next_nonzero(&row, 0), k);
-            assert_eq!(next_nonzero(&row, k + 1), 40);
-            row.iter_mut().for_each(|v| *v = 3);
-            row[k] = 0;
-            assert_eq!(next_zero(&row, 0), k);
-            assert_eq!(next_zero(&row, k + 1), 40);
+    fn foreground_masks() {
+        for k in 0..64 {
+            for v in [1u8, 0x7F, 0x80, 0xFF] {
+                let mut row = vec![0u8; 64];
+                row[k] = v;
+                assert_eq!(foreground_mask(&row), 1 << k);
+                let mut full = vec![3u8; 64];
+                full[k] = 0;
+                assert_eq!(foreground_mask(&full), !(1u64 << k));
+                assert_eq!(foreground_mask(&row[..k + 1]), 1 << k, "short row");
+            }
         }
+        assert_eq!(foreground_mask(&[]), 0);
+        assert_eq!(columns_up_to(0), 1);
+        assert_eq!(columns_up_to(62), u64::MAX >> 1);
+        assert_eq!(columns_up_to(63), u64::MAX);
+        assert_eq!(columns_up_to(500), u64::MAX);
     }
 
     #[test]
