@@ -20,19 +20,39 @@ pub fn gray_value(r: u8, g: u8, b: u8) -> u8 {
 }
 
 fn from_interleaved(width: u32, height: u32, data: &[u8], channels: usize, rgb: bool) -> GrayImage {
-    let (ri, bi) = if rgb { (0, 2) } else { (2, 0) };
-    let n = data.len() / channels;
-    let mut out = vec![0u8; n];
-    // Weights as 16-bit values and products summed in 32 bits: the shape of `pmaddwd`.
-    let (wr, wg, wb) = (RY as i32, GY as i32, BY as i32);
-    for (o, p) in out.iter_mut().zip(data.chunks_exact(channels)) {
-        let y = i32::from(p[bi] as i16) * wb
-            + i32::from(p[1] as i16) * wg
-            + i32::from(p[ri] as i16) * wr
-            + (1 << (SHIFT - 1));
-        *o = (y >> SHIFT) as u8;
-    }
+    let out = match (channels, rgb) {
+        (3, true) => weigh::<3, 0, 2>(data),
+        (3, false) => weigh::<3, 2, 0>(data),
+        (4, true) => weigh::<4, 0, 2>(data),
+        _ => weigh::<4, 2, 0>(data),
+    };
     super::image_from_vec(width, height, out)
+}
+
+/// The weighted sum of each `N`-byte pixel (red at `R`, blue at `B`), with a stride known at
+/// compile time and 16-bit arithmetic only, so that the loop vectorises.
+///
+/// With each weight split as `w = 128·h + l`, the sum `S = Σ v·w + 2¹⁴` is `128·A + C` with
+/// `A = Σ v·h` and `C = Σ v·l + 2¹⁴`, and `S >> 15 = (A + (C >> 7)) >> 8` (nested floors of
+/// integer divisions). `A ≤ 255·255`, `C ≤ 255·128 + 2¹⁴` and `A + (C >> 7) ≤ 65 408` all fit in
+/// `u16`.
+fn weigh<const N: usize, const R: usize, const B: usize>(data: &[u8]) -> Vec<u8> {
+    const H: [u16; 3] = [(RY >> 7) as u16, (GY >> 7) as u16, (BY >> 7) as u16];
+    const L: [u16; 3] = [(RY & 127) as u16, (GY & 127) as u16, (BY & 127) as u16];
+    let n = data.len() / N;
+    let data = &data[..n * N];
+    let mut out = vec![0u8; n];
+    for (i, o) in out.iter_mut().enumerate() {
+        let (r, g, b) = (
+            u16::from(data[N * i + R]),
+            u16::from(data[N * i + 1]),
+            u16::from(data[N * i + B]),
+        );
+        let a = r * H[0] + g * H[1] + b * H[2];
+        let c = r * L[0] + g * L[1] + b * L[2] + (1 << (SHIFT - 1));
+        *o = ((a + (c >> 7)) >> 8) as u8;
+    }
+    out
 }
 
 /// `cv::cvtColor(src, dst, COLOR_RGB2GRAY)` of an RGB image.
@@ -108,5 +128,31 @@ mod tests {
         assert_eq!(gray_value(255, 0, 0), 76);
         assert_eq!(gray_value(0, 255, 0), 150);
         assert_eq!(gray_value(0, 0, 255), 29);
+    }
+
+    /// The 16-bit split sum equals the 32-bit formula for every red and green value, for blue
+    /// values spread over the range (the bound that makes the split exact does not depend on
+    /// which channel is large), in both channel orders and with alpha.
+    #[test]
+    fn split_sum_equals_the_formula() {
+        for b in (0..=255u8).step_by(17).chain([1, 127, 128, 254, 255]) {
+            let mut rgb = Vec::with_capacity(256 * 256 * 3);
+            let mut rgba = Vec::with_capacity(256 * 256 * 4);
+            let mut expect = Vec::with_capacity(256 * 256);
+            for r in 0..=255u8 {
+                for g in 0..=255u8 {
+                    rgb.extend([r, g, b]);
+                    rgba.extend([r, g, b, 255 - r]);
+                    expect.push(gray_value(r, g, b));
+                }
+            }
+            assert_eq!(weigh::<3, 0, 2>(&rgb), expect);
+            assert_eq!(weigh::<4, 0, 2>(&rgba), expect);
+            let bgr: Vec<u8> = rgb
+                .chunks_exact(3)
+                .flat_map(|p| [p[2], p[1], p[0]])
+                .collect();
+            assert_eq!(weigh::<3, 2, 0>(&bgr), expect);
+        }
     }
 }
