@@ -24,6 +24,20 @@ pub struct Candidate {
     pub contour: Vec<Point>,
 }
 
+impl Candidate {
+    /// Moves the candidate by `(dx, dy)` pixels (a candidate found in a part of the image).
+    pub fn translate(&mut self, dx: i32, dy: i32) {
+        for c in &mut self.corners {
+            c[0] += dx as f32;
+            c[1] += dy as f32;
+        }
+        for p in &mut self.contour {
+            p.x += dx;
+            p.y += dy;
+        }
+    }
+}
+
 /// The filters of `_findMarkerContours`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadFilter {

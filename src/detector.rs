@@ -177,10 +177,11 @@ impl Detector {
             }
             class_of.push(first_of_class.len() - 1);
         }
+        let extent = Extent::of(gray);
         let results = par_map(first_of_class.clone(), |i| {
             let t = thresholds[i];
             let n = below(t);
-            self.detect_at_threshold(gray, t, n == 0 || n == total)
+            self.detect_at_threshold(gray, t, n == 0 || n == total, &extent)
         });
         let results: Vec<Detection> = results.into_iter().collect::<Result<_, _>>()?;
         let runs: Vec<Detection> = class_of.iter().map(|&c| results[c].clone()).collect();
@@ -204,11 +205,15 @@ impl Detector {
     /// mean equals the pixel, so with C >= 1 (`src - mean > -C` never holds for BINARY_INV) no
     /// pixel is foreground, no contour, no candidate: exactly OpenCV's (empty) result without
     /// running the pipeline.
+    ///
+    /// Only the part of the image where the thresholded image is not constant is searched for
+    /// candidates (see [`Extent::search_window`]); the result is the same.
     fn detect_at_threshold(
         &self,
         gray: &GrayImage,
         t: u8,
         binary_constant: bool,
+        extent: &Extent,
     ) -> Result<Detection, Error> {
         let empty_if_constant =
             self.params.adaptive_thresh_constant >= 1.0 && !self.params.use_aruco3_detection;
@@ -221,15 +226,42 @@ impl Detector {
         let result = if empty_if_constant && is_constant(&blurred) {
             Ok(Detection::default())
         } else {
-            self.detect_markers(&blurred)
+            let window = if empty_if_constant {
+                extent.search_window(t, self.largest_window())
+            } else {
+                None
+            };
+            self.detect_markers_in(&blurred, window)
         };
         let bytes = blurred.into_raw();
         self.images.put(bytes);
         result
     }
 
+    /// The largest (odd) adaptive-threshold window the parameters give.
+    fn largest_window(&self) -> u32 {
+        let p = &self.params;
+        let steps = (p.adaptive_thresh_win_size_max - p.adaptive_thresh_win_size_min)
+            / p.adaptive_thresh_win_size_step;
+        let win = p.adaptive_thresh_win_size_min + steps * p.adaptive_thresh_win_size_step;
+        (win | 1).max(1) as u32
+    }
+
     /// `ArucoDetector::detectMarkers` on `gray` as it is (no pre-processing method).
     pub fn detect_markers(&self, gray: &GrayImage) -> Result<Detection, Error> {
+        self.detect_markers_in(gray, None)
+    }
+
+    /// [`detect_markers`](Self::detect_markers), with the candidate search (adaptive threshold
+    /// and contours) limited to `window` when the caller knows that every adaptive-threshold
+    /// window centred outside it, and every window touching its edge, is constant: then the
+    /// thresholded images are zero outside it and identical inside it, and so are the contours
+    /// (translated) and everything after them.
+    fn detect_markers_in(
+        &self,
+        gray: &GrayImage,
+        window: Option<Rect>,
+    ) -> Result<Detection, Error> {
         if gray.width() == 0 || gray.height() == 0 {
             return Err(Error::InvalidArgument("the image is empty".into()));
         }
@@ -289,6 +321,28 @@ impl Detector {
             .collect();
         let (gw, gh) = grey.dimensions();
         let (min_len, max_len) = filter.length_limits(gw, gh);
+        // The searched part of the image (Aruco3 searches a resized image: never limited).
+        let window = window.filter(|_| segmentation.is_none() && !p.use_aruco3_detection);
+        let cropped = window.map(|r| {
+            // Row by row into a pooled buffer (fresh pages and per-pixel copies cost more).
+            let mut buf = self.images.take();
+            buf.clear();
+            let (x, w) = (r.x as usize, r.w as usize);
+            for row in grey
+                .as_raw()
+                .chunks_exact(gw as usize)
+                .skip(r.y as usize)
+                .take(r.h as usize)
+            {
+                buf.extend_from_slice(&row[x..x + w]);
+            }
+            preprocess::image_from_vec(r.w, r.h, buf)
+        });
+        let (search, (ox, oy)) = match (&cropped, window) {
+            (Some(c), Some(r)) => (c, (r.x as i32, r.y as i32)),
+            _ => (grey, (0, 0)),
+        };
+        let (sw, sh) = search.dimensions();
         let per_scale = par_map(scales, |win| -> Result<Vec<Candidate>, Error> {
             // _threshold: an even window is made odd.
             let win = if win % 2 == 0 { win + 1 } else { win };
@@ -299,10 +353,10 @@ impl Detector {
             };
             self.scratch.with(|s| {
                 // The thresholded image goes straight into the contour finder's label buffer.
-                let labels = s.finder.padded_buffer(gw, gh)?;
-                let stride = gw as usize + 2;
+                let labels = s.finder.padded_buffer(sw, sh)?;
+                let stride = sw as usize + 2;
                 preprocess::adaptive_threshold_into(
-                    grey,
+                    search,
                     &params,
                     &mut labels[stride + 1..],
                     stride,
@@ -310,10 +364,20 @@ impl Detector {
                 )?;
                 s.finder.find_written(min_len, max_len, &mut s.contours)?;
                 let mut quads = Vec::new();
+                // Every test on a quad depends on coordinate differences and the full image's
+                // size only, so quads found in the window are translated afterwards.
                 candidates::quads_from_contours(&s.contours, (gw, gh), &filter, &mut quads)?;
+                if (ox, oy) != (0, 0) {
+                    for q in &mut quads {
+                        q.translate(ox, oy);
+                    }
+                }
                 Ok(quads)
             })
         });
+        if let Some(c) = cropped {
+            self.images.put(c.into_raw());
+        }
         let mut all = Vec::new();
         for c in per_scale {
             all.extend(c?);
@@ -439,6 +503,98 @@ pub struct IterativeResult {
     pub index: usize,
     /// The chosen detection, with its `threshold` set.
     pub detection: Detection,
+}
+
+/// A rectangle of pixels: columns `x .. x + w`, rows `y .. y + h`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Rect {
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+}
+
+/// Per-row and per-column minimum and maximum of a gray image: for any threshold `t` they give
+/// the bounding box of the pixels `≤ t` (rows whose minimum is `≤ t`, likewise columns) and of
+/// the pixels `> t`, in `O(w + h)`.
+struct Extent {
+    row_min: Vec<u8>,
+    row_max: Vec<u8>,
+    col_min: Vec<u8>,
+    col_max: Vec<u8>,
+}
+
+impl Extent {
+    fn of(gray: &GrayImage) -> Self {
+        let (w, h) = (gray.width() as usize, gray.height() as usize);
+        let mut e = Extent {
+            row_min: Vec::with_capacity(h),
+            row_max: Vec::with_capacity(h),
+            col_min: vec![u8::MAX; w],
+            col_max: vec![0; w],
+        };
+        if w == 0 {
+            return e;
+        }
+        for row in gray.as_raw().chunks_exact(w) {
+            let (mut lo, mut hi) = (u8::MAX, 0u8);
+            for ((&v, cmin), cmax) in row.iter().zip(&mut e.col_min).zip(&mut e.col_max) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+                *cmin = (*cmin).min(v);
+                *cmax = (*cmax).max(v);
+            }
+            e.row_min.push(lo);
+            e.row_max.push(hi);
+        }
+        e
+    }
+
+    /// The bounding box (first, last) of the indices where `hit` holds.
+    fn span(values: &[u8], hit: impl Fn(u8) -> bool) -> Option<(usize, usize)> {
+        let first = values.iter().position(|&v| hit(v))?;
+        let last = values.iter().rposition(|&v| hit(v))?;
+        Some((first, last))
+    }
+
+    /// The part of the image that the candidate search at threshold `t` must cover, for
+    /// adaptive-threshold windows up to `largest_window` pixels wide, or `None` for all of it.
+    ///
+    /// The image searched is `blur₃ₓ₃(threshold(gray, t))`. Outside the bounding box `B` of
+    /// one class of thresholded pixels (`≤ t` or `> t`; the smaller box is taken) the
+    /// thresholded image is the other value, so the blurred image is constant outside `B`
+    /// grown by 1, every adaptive-threshold window centred farther than `1 + r` from `B`
+    /// (`r` = half the window) is constant and — with `adaptiveThreshConstant ≥ 1` — gives
+    /// background. The window `B` grown by `2 + r` therefore holds all the foreground, and
+    /// its edge pixels are constant, so replicating them (the adaptive threshold's border
+    /// rule) reads the same values as the image beyond: the thresholded window is exactly the
+    /// thresholded image's part, and the contours are the same (translated), found in the same
+    /// raster order.
+    fn search_window(&self, t: u8, largest_window: u32) -> Option<Rect> {
+        let (w, h) = (self.col_min.len(), self.row_min.len());
+        let boxes = [
+            Self::span(&self.row_min, |v| v <= t).zip(Self::span(&self.col_min, |v| v <= t)),
+            Self::span(&self.row_max, |v| v > t).zip(Self::span(&self.col_max, |v| v > t)),
+        ];
+        let area =
+            |((y0, y1), (x0, x1)): ((usize, usize), (usize, usize))| (y1 - y0 + 1) * (x1 - x0 + 1);
+        let ((y0, y1), (x0, x1)) = boxes.into_iter().flatten().min_by_key(|&b| area(b))?;
+        let grow = 2 + largest_window as usize / 2;
+        let (x0, y0) = (x0.saturating_sub(grow), y0.saturating_sub(grow));
+        let (x1, y1) = ((x1 + grow).min(w - 1), (y1 + grow).min(h - 1));
+        let r = Rect {
+            x: x0 as u32,
+            y: y0 as u32,
+            w: (x1 - x0 + 1) as u32,
+            h: (y1 - y0 + 1) as u32,
+        };
+        // Searching a window almost as large as the image saves less than the crop costs.
+        if (r.w as usize) * (r.h as usize) * 10 > w * h * 9 {
+            None
+        } else {
+            Some(r)
+        }
+    }
 }
 
 fn is_constant(image: &GrayImage) -> bool {
