@@ -4,7 +4,7 @@ ArucoDetector.detectMarkers on the same 1920x1080 frames, single thread, in one 
 seed paper's iterative method against running OpenCV's detector 52 times (threshold t = 0, 5, ...,
 255, inverse binary threshold, 3x3 blur, detect). Prints a table with the speed-ups.
 
-Usage: tools/oracle/.venv/bin/python tools/bench/detect_vs_opencv.py [--no-cargo]
+Usage: tools/oracle/.venv/bin/python tools/bench/detect_vs_opencv.py [--rounds N] [--no-cargo]
 
 That the chosen threshold and the markers are identical to OpenCV's on these frames is proven by
 tests/detect_parity.rs (fixtures uw_1080p_1_inv, uw_1080p_10_inv, air_1080p_1, air_1080p_10).
@@ -62,22 +62,30 @@ def cases():
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-cargo", action="store_true", help="use the last criterion results")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="rounds of (OpenCV, cargo bench); each side reports its lowest median (default 2)")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     todo = list(cases())
-    before = {k: time_calls(f, budget=2.0, min_calls=3) for k, _, f in todo}
-    if not args.no_cargo:
-        cargo_bench("detect")
-    after = {k: time_calls(f, budget=2.0, min_calls=3) for k, _, f in todo}
+    # Alternate the two sides so that a slow spell of the machine hits both; the lowest median
+    # of each side over the rounds is reported.
+    ours = {k: [] for k, _, _ in todo}
+    cv = {k: [] for k, _, _ in todo}
+    for _ in range(max(1, args.rounds)):
+        for k, _, f in todo:
+            cv[k].append(time_calls(f, budget=2.0, min_calls=3)[0])
+        if not args.no_cargo:
+            cargo_bench("detect")
+        for k, _, _ in todo:
+            ours[k].append(criterion(*k)[0])
     print(f"OpenCV {cv2.__version__} vs seamark, 1920x1080, single thread (RAYON_NUM_THREADS=1, "
-          "cv2.setNumThreads(1)); medians; speed-up = OpenCV / seamark\n")
+          f"cv2.setNumThreads(1)); lowest median of {max(1, args.rounds)} alternating rounds; "
+          "speed-up = OpenCV / seamark\n")
     print("| case | seamark (ms) | OpenCV (ms) | speed-up |")
     print("| --- | ---: | ---: | ---: |")
     for key, label, _ in todo:
-        ours, _ = criterion(*key)
-        cv = min(before[key][0], after[key][0])
-        print(f"| {label} | {ours * 1e3:.1f} | {cv * 1e3:.1f} | {cv / ours:.1f}x |")
-
+        a, b = min(ours[key]), min(cv[key])
+        print(f"| {label} | {a * 1e3:.1f} | {b * 1e3:.1f} | {b / a:.1f}x |")
 
 if __name__ == "__main__":
     main()
