@@ -572,6 +572,9 @@ impl Extent {
     /// raster order.
     fn search_window(&self, t: u8, largest_window: u32) -> Option<Rect> {
         let (w, h) = (self.col_min.len(), self.row_min.len());
+        if w == 0 || h == 0 {
+            return None;
+        }
         let boxes = [
             Self::span(&self.row_min, |v| v <= t).zip(Self::span(&self.col_min, |v| v <= t)),
             Self::span(&self.row_max, |v| v > t).zip(Self::span(&self.col_max, |v| v > t)),

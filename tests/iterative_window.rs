@@ -77,3 +77,70 @@ fn windowed_search_equals_whole_image_search() {
     // Every fixture's 52 thresholds with the default parameters, a third with the others.
     assert!(runs >= 83 * 52 * 5 / 3 && with_markers >= 1000 && with_rejected >= 1000);
 }
+
+/// Small and thin images (down to 1×1), where the grown box reaches every border, with the
+/// default windows and with windows larger than the image: same results, no panic.
+#[test]
+fn windowed_search_on_small_images() {
+    let dict = PredefinedDictionary::from_name("4x4_50")
+        .expect("dictionary")
+        .get();
+    let big = DetectorParameters {
+        adaptive_thresh_win_size_min: 3,
+        adaptive_thresh_win_size_max: 99,
+        adaptive_thresh_win_size_step: 32,
+        ..DetectorParameters::default()
+    };
+    // SplitMix64: deterministic content.
+    let mut state = 0x5EA_3A2Cu64;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let mut compared = 0usize;
+    for (w, h) in [
+        (1, 1),
+        (1, 40),
+        (40, 1),
+        (2, 3),
+        (7, 5),
+        (33, 17),
+        (64, 64),
+        (120, 90),
+    ] {
+        for params in [DetectorParameters::default(), big.clone()] {
+            // Sparse bright specks on a dark ground, and a bright square: small boxes.
+            let mut img = image::GrayImage::new(w, h);
+            for p in img.pixels_mut() {
+                p.0[0] = if next() % 23 == 0 {
+                    (next() % 256) as u8
+                } else {
+                    20
+                };
+            }
+            if w >= 40 && h >= 40 {
+                for y in h / 4..h / 2 {
+                    for x in w / 4..w / 2 {
+                        img.put_pixel(x, y, image::Luma([230]));
+                    }
+                }
+            }
+            let det = Detector::new(dict, params)
+                .expect("parameters")
+                .with_method(Method::Iterative, Select::First);
+            let it = det.detect_iterative(&img).expect("iterative");
+            for (t, run) in it.thresholds.iter().zip(&it.runs) {
+                let whole = det
+                    .detect_markers(&inverse_threshold_blur(&img, *t))
+                    .expect("detect");
+                assert_eq!(run.markers, whole.markers, "{w}x{h} t={t}");
+                assert_eq!(run.rejected, whole.rejected, "{w}x{h} t={t}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 8 * 2 * 52);
+}
