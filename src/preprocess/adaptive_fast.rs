@@ -27,7 +27,7 @@
 //!   constant chunk is computed densely without classifying anything else, so busy images pay
 //!   almost nothing for the test.
 
-use super::blur::{fixed_point, mulhi_multiplier};
+use super::blur::{Scale, scale_for_area};
 
 /// Chunk width of the constant-window test.
 const CHUNK: usize = 16;
@@ -60,29 +60,11 @@ impl MeanRule {
         if area < 3 {
             return None;
         }
-        if area <= 256 {
-            let (dd, ds) = fixed_point(area);
-            Some(match mulhi_multiplier(area) {
-                Some((m, k)) => MeanRule::MulHi {
-                    dd: dd as u16,
-                    m,
-                    k,
-                },
-                None => MeanRule::Fixed {
-                    dd,
-                    ds,
-                    vec_end: w / 16 * 16,
-                },
-            })
-        } else if area <= 1 << 23 {
-            let d = 1.0 / area as f64;
-            Some(MeanRule::Float {
-                f: d as f32,
-                d,
-                vec_end: w / 8 * 8,
-            })
-        } else {
-            None
+        match scale_for_area(area as u64, w) {
+            Scale::MulHi { dd, m, k } => Some(MeanRule::MulHi { dd, m, k }),
+            Scale::Fixed { dd, ds, vec_end } => Some(MeanRule::Fixed { dd, ds, vec_end }),
+            Scale::Float { f, d, vec_end } => Some(MeanRule::Float { f, d, vec_end }),
+            Scale::Identity | Scale::Double { .. } => None,
         }
     }
 

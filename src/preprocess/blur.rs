@@ -220,7 +220,7 @@ impl<'a> RowPadder<'a> {
 
 /// How a window sum becomes a pixel.
 #[derive(Clone, Copy)]
-enum Scale {
+pub(super) enum Scale {
     /// 1×1 kernel: the sum is the pixel.
     Identity,
     /// `((s + dd) · ds) >> 23`, `ColumnSum<ushort, uchar>`; saturated to 255 for
@@ -289,19 +289,36 @@ pub(crate) fn box_filter_rows(
     out: &mut Vec<u8>,
     post: impl FnMut(usize, &mut [u8]),
 ) {
-    let w = src.width() as usize;
     let area = kw as u64 * kh as u64;
+    let scale = scale_for_area(area, src.width() as usize);
+    match scale {
+        Scale::MulHi { dd, m, k } if kw == 3 && kh == 3 => {
+            return run_3x3(src, border, (dd, m, k), out, post);
+        }
+        Scale::MulHi { dd, m, k } if kh <= 8 && kh <= src.height() as usize => {
+            return run_direct(src, kw, kh, border, (dd, m, k), out, post);
+        }
+        _ => {}
+    }
+    match scale {
+        Scale::Identity | Scale::Fixed { .. } | Scale::MulHi { .. } => {
+            run::<u16>(src, kw, kh, border, scale, out, post)
+        }
+        Scale::Float { .. } => run::<u32>(src, kw, kh, border, scale, out, post),
+        Scale::Double { .. } => run::<u64>(src, kw, kh, border, scale, out, post),
+    }
+}
+
+/// OpenCV's rounding of a window sum into a pixel for a box filter of `area` pixels on rows
+/// `w` wide (the `ColumnSum` specialisation its sum type selects): 16-bit sums up to area 256,
+/// 32-bit with `float` scaling up to 2²³, `double` beyond. Shared with the adaptive threshold's
+/// fast path, which must round its means exactly as this filter does.
+pub(super) fn scale_for_area(area: u64, w: usize) -> Scale {
     if area == 1 {
-        run::<u16>(src, kw, kh, border, Scale::Identity, out, post);
+        Scale::Identity
     } else if area <= 256 {
         let (dd, ds) = fixed_point(area as usize);
-        let scale = match mulhi_multiplier(area as usize) {
-            Some((m, k)) if kw == 3 && kh == 3 => {
-                return run_3x3(src, border, (dd as u16, m, k), out, post);
-            }
-            Some((m, k)) if kh <= 8 && kh <= src.height() as usize => {
-                return run_direct(src, kw, kh, border, (dd as u16, m, k), out, post);
-            }
+        match mulhi_multiplier(area as usize) {
             Some((m, k)) => Scale::MulHi {
                 dd: dd as u16,
                 m,
@@ -312,21 +329,18 @@ pub(crate) fn box_filter_rows(
                 ds,
                 vec_end: w / 16 * 16,
             },
-        };
-        run::<u16>(src, kw, kh, border, scale, out, post);
+        }
     } else if area <= 1 << 23 {
         let d = 1.0 / area as f64;
-        let scale = Scale::Float {
+        Scale::Float {
             f: d as f32,
             d,
             vec_end: w / 8 * 8,
-        };
-        run::<u32>(src, kw, kh, border, scale, out, post);
+        }
     } else {
-        let scale = Scale::Double {
+        Scale::Double {
             d: 1.0 / area as f64,
-        };
-        run::<u64>(src, kw, kh, border, scale, out, post);
+        }
     }
 }
 
