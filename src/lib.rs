@@ -43,6 +43,7 @@ pub mod pose;
 pub mod preprocess;
 pub mod pyramid;
 pub mod refine;
+mod simd;
 pub mod warp;
 pub mod y4m;
 

@@ -20,13 +20,33 @@ pub fn gray_value(r: u8, g: u8, b: u8) -> u8 {
 }
 
 fn from_interleaved(width: u32, height: u32, data: &[u8], channels: usize, rgb: bool) -> GrayImage {
-    let out = match (channels, rgb) {
-        (3, true) => weigh::<3, 0, 2>(data),
-        (3, false) => weigh::<3, 2, 0>(data),
-        (4, true) => weigh::<4, 0, 2>(data),
-        _ => weigh::<4, 2, 0>(data),
-    };
+    let out = crate::simd::widest(Weigh {
+        data,
+        channels,
+        rgb,
+    });
     super::image_from_vec(width, height, out)
+}
+
+/// [`weigh`] for the channel layout, dispatched to AVX2 where the CPU has it: the gather of
+/// interleaved channels is about 2.5× faster with AVX2's wider shuffles (`crate::simd`).
+struct Weigh<'a> {
+    data: &'a [u8],
+    channels: usize,
+    rgb: bool,
+}
+
+impl crate::simd::Kernel for Weigh<'_> {
+    type Output = Vec<u8>;
+    #[inline(always)]
+    fn run(self) -> Vec<u8> {
+        match (self.channels, self.rgb) {
+            (3, true) => weigh::<3, 0, 2>(self.data),
+            (3, false) => weigh::<3, 2, 0>(self.data),
+            (4, true) => weigh::<4, 0, 2>(self.data),
+            _ => weigh::<4, 2, 0>(self.data),
+        }
+    }
 }
 
 /// The weighted sum of each `N`-byte pixel (red at `R`, blue at `B`), with a stride known at
@@ -36,6 +56,7 @@ fn from_interleaved(width: u32, height: u32, data: &[u8], channels: usize, rgb: 
 /// `A = Σ v·h` and `C = Σ v·l + 2¹⁴`, and `S >> 15 = (A + (C >> 7)) >> 8` (nested floors of
 /// integer divisions). `A ≤ 255·255`, `C ≤ 255·128 + 2¹⁴` and `A + (C >> 7) ≤ 65 408` all fit in
 /// `u16`.
+#[inline(always)]
 fn weigh<const N: usize, const R: usize, const B: usize>(data: &[u8]) -> Vec<u8> {
     const H: [u16; 3] = [(RY >> 7) as u16, (GY >> 7) as u16, (BY >> 7) as u16];
     const L: [u16; 3] = [(RY & 127) as u16, (GY & 127) as u16, (BY & 127) as u16];
@@ -130,29 +151,65 @@ mod tests {
         assert_eq!(gray_value(0, 0, 255), 29);
     }
 
+    /// Both ways the kernel runs: compiled for the baseline, and dispatched (AVX2 on CPUs that
+    /// have it, which is where the compiler's code differs).
+    fn both(data: &[u8], channels: usize, rgb: bool) -> [Vec<u8>; 2] {
+        let k = || Weigh {
+            data,
+            channels,
+            rgb,
+        };
+        [crate::simd::baseline(k()), crate::simd::widest(k())]
+    }
+
     /// The 16-bit split sum equals the 32-bit formula for every red and green value, for blue
     /// values spread over the range (the bound that makes the split exact does not depend on
-    /// which channel is large), in both channel orders and with alpha.
+    /// which channel is large), in both channel orders and with alpha, in the baseline and the
+    /// dispatched code. 65 536 + 7 pixels: the vector loops' remainders are covered too.
     #[test]
     fn split_sum_equals_the_formula() {
         for b in (0..=255u8).step_by(17).chain([1, 127, 128, 254, 255]) {
             let mut rgb = Vec::with_capacity(256 * 256 * 3);
             let mut rgba = Vec::with_capacity(256 * 256 * 4);
             let mut expect = Vec::with_capacity(256 * 256);
-            for r in 0..=255u8 {
+            for r in (0..=255u8).chain(250..=255) {
                 for g in 0..=255u8 {
                     rgb.extend([r, g, b]);
                     rgba.extend([r, g, b, 255 - r]);
                     expect.push(gray_value(r, g, b));
                 }
             }
-            assert_eq!(weigh::<3, 0, 2>(&rgb), expect);
-            assert_eq!(weigh::<4, 0, 2>(&rgba), expect);
+            for (r, g) in [
+                (3, 200),
+                (255, 255),
+                (0, 0),
+                (17, 99),
+                (128, 127),
+                (1, 254),
+                (77, 7),
+            ] {
+                rgb.extend([r, g, b]);
+                rgba.extend([r, g, b, r ^ g]);
+                expect.push(gray_value(r, g, b));
+            }
             let bgr: Vec<u8> = rgb
                 .chunks_exact(3)
                 .flat_map(|p| [p[2], p[1], p[0]])
                 .collect();
-            assert_eq!(weigh::<3, 2, 0>(&bgr), expect);
+            let bgra: Vec<u8> = rgba
+                .chunks_exact(4)
+                .flat_map(|p| [p[2], p[1], p[0], p[3]])
+                .collect();
+            for (data, channels, is_rgb) in [
+                (&rgb, 3, true),
+                (&bgr, 3, false),
+                (&rgba, 4, true),
+                (&bgra, 4, false),
+            ] {
+                for out in both(data, channels, is_rgb) {
+                    assert_eq!(out, expect, "{channels} channels, rgb {is_rgb}, blue {b}");
+                }
+            }
         }
     }
 }
