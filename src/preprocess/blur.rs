@@ -490,10 +490,21 @@ fn run_3x3(
         let start = out.len();
         out.resize(start + w, 0);
         let line = &mut out[start..];
-        for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
-            let s = (s0 + s1 + s2).wrapping_add(dd);
-            let q = ((u32::from(s) * m) >> 16) as u16;
-            *o = (q >> k) as u8;
+        if k == 0 {
+            // q = ⌊(s + dd)·m / 2¹⁶⌋ < s + dd < 2¹⁵ (and a mean, so ≤ 255). Written as a clamp
+            // of a signed value, which compiles to a saturating pack alone (a plain `as u8`
+            // adds a mask).
+            for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
+                let s = (s0 + s1 + s2).wrapping_add(dd);
+                let q = ((u32::from(s) * m) >> 16) as i16;
+                *o = q.clamp(0, 255) as u8;
+            }
+        } else {
+            for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
+                let s = (s0 + s1 + s2).wrapping_add(dd);
+                let q = ((u32::from(s) * m) >> 16) as u16;
+                *o = (q >> k) as u8;
+            }
         }
         post(y, line);
     }
