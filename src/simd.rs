@@ -16,10 +16,12 @@
 /// A loop to run with [`widest`]. Implementations mark `run` `#[inline(always)]` and call only
 /// `#[inline(always)]` code in it: that is what puts the loop's body inside the function compiled
 /// for the wider instruction set (a closure would be a function of its own, compiled for the
-/// baseline, and merely called from there).
+/// baseline, and merely called from there). `wide` is `true` in the copy compiled for AVX2 and
+/// `false` in the baseline one — a constant in each, for the few loops whose fastest
+/// formulation differs between the two (the result must not).
 pub(crate) trait Kernel {
     type Output;
-    fn run(self) -> Self::Output;
+    fn run(self, wide: bool) -> Self::Output;
 }
 
 /// Runs `kernel` compiled for the widest instruction set the CPU offers (x86-64-v3 if available).
@@ -27,24 +29,27 @@ pub(crate) trait Kernel {
 pub(crate) fn widest<K: Kernel>(kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     {
-        struct Op<K>(K);
-        impl<K: Kernel> pulp::WithSimd for Op<K> {
+        struct Wide<K>(K);
+        impl<K: Kernel> pulp::NullaryFnOnce for Wide<K> {
             type Output = K::Output;
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> K::Output {
-                self.0.run()
+            fn call(self) -> K::Output {
+                self.0.run(true)
             }
         }
-        pulp::Arch::new().dispatch(Op(kernel))
+        match pulp::Arch::new() {
+            pulp::Arch::V3(v3) => v3.vectorize(Wide(kernel)),
+            _ => kernel.run(false),
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        kernel.run()
+        kernel.run(false)
     }
 }
 
 /// Runs `kernel` compiled for the baseline instruction set (tests compare it with [`widest`]).
 #[cfg(test)]
 pub(crate) fn baseline<K: Kernel>(kernel: K) -> K::Output {
-    kernel.run()
+    kernel.run(false)
 }

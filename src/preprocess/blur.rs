@@ -292,8 +292,13 @@ pub(crate) fn box_filter_rows(
     let area = kw as u64 * kh as u64;
     let scale = scale_for_area(area, src.width() as usize);
     match scale {
-        Scale::MulHi { dd, m, k } if kw == 3 && kh == 3 => {
-            return run_3x3(src, border, (dd, m, k), out, post);
+        Scale::MulHi { .. } if kw == 3 && kh == 3 => {
+            return crate::simd::widest(Run3x3 {
+                src,
+                border,
+                out,
+                post,
+            });
         }
         Scale::MulHi { dd, m, k } if kh <= 8 && kh <= src.height() as usize => {
             return run_direct(src, kw, kh, border, (dd, m, k), out, post);
@@ -456,58 +461,106 @@ fn direct_mulhi<const KH: usize>(rows: [&[u16]; KH], out: &mut [u8], dd: u16, m:
     }
 }
 
-/// The 3×3 path: sum the three source rows first (bytes to 16 bits), pad that row by the border
+/// [`run_3x3`], dispatched to AVX2 where the CPU has it (`crate::simd`): the compiler's 256-bit
+/// version of the two loops takes about 30 % less time than the SSE2 one.
+struct Run3x3<'a, P> {
+    src: &'a GrayImage,
+    border: Border,
+    out: &'a mut Vec<u8>,
+    post: P,
+}
+
+/// `dd` of the 3×3 box filter (`fixed_point(9).0`) and its high-half multiplier
+/// (`mulhi_multiplier(9)`, which needs no shift); constants, so that the compiler can see that
+/// every quotient fits in 15 bits and pack the means directly (test `constants_3x3`).
+const DD_3X3: u16 = 4;
+const M_3X3: u16 = 7282;
+
+impl<P: FnMut(usize, &mut [u8])> crate::simd::Kernel for Run3x3<'_, P> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, wide: bool) {
+        run_3x3(self.src, self.border, self.out, self.post, wide)
+    }
+}
+
+/// The 3×3 path: sum three source rows (bytes to 16 bits), pad that row of sums by the border
 /// rule, sum three neighbours, divide with the high-half multiply. Same sums as the separable
-/// order (addition of integers), fewer instructions per pixel.
+/// order (addition of integers), fewer instructions per pixel. Output rows are made in pairs:
+/// rows `y` and `y + 1` share the sum of source rows `y` and `y + 1`, so a pair reads four
+/// source rows instead of six.
+#[inline(always)]
 fn run_3x3(
     src: &GrayImage,
     border: Border,
-    (dd, m, k): (u16, u16, u32),
     out: &mut Vec<u8>,
     mut post: impl FnMut(usize, &mut [u8]),
+    wide: bool,
 ) {
     let (w, h) = (src.width() as usize, src.height() as usize);
     let px = src.as_raw();
-    let (xl, xr) = (
+    let edges = (
         border_interpolate(-1, w as i64, border),
         border_interpolate(w as i64, w as i64, border),
     );
-    let mut v = vec![0u16; w + 2];
-    let m = u32::from(m);
-    for y in 0..h {
-        let yi = |d: i64| border_interpolate(y as i64 + d, h as i64, border);
-        let (a, b, c) = (
-            &px[yi(-1) * w..][..w],
-            &px[yi(0) * w..][..w],
-            &px[yi(1) * w..][..w],
-        );
-        for (((o, &p0), &p1), &p2) in v[1..=w].iter_mut().zip(a).zip(b).zip(c) {
-            *o = u16::from(p0) + u16::from(p1) + u16::from(p2);
+    let row = |y: usize, d: i64| &px[border_interpolate(y as i64 + d, h as i64, border) * w..][..w];
+    // Vertical sums of two output rows, each padded by one sum on either side.
+    let mut top = vec![0u16; w + 2];
+    let mut bottom = vec![0u16; w + 2];
+    let mut y = 0;
+    while y + 1 < h {
+        let (r0, r1, r2, r3) = (row(y, -1), row(y, 0), row(y, 1), row(y, 2));
+        let sums = top[1..=w].iter_mut().zip(&mut bottom[1..=w]);
+        for (((((t, b), &p0), &p1), &p2), &p3) in sums.zip(r0).zip(r1).zip(r2).zip(r3) {
+            let mid = u16::from(p1) + u16::from(p2);
+            *t = u16::from(p0) + mid;
+            *b = mid + u16::from(p3);
         }
-        v[0] = v[1 + xl];
-        v[w + 1] = v[1 + xr];
-        let (v0, v1, v2) = (&v[..w], &v[1..w + 1], &v[2..w + 2]);
-        let start = out.len();
-        out.resize(start + w, 0);
-        let line = &mut out[start..];
-        if k == 0 {
-            // q = ⌊(s + dd)·m / 2¹⁶⌋ < s + dd < 2¹⁵ (and a mean, so ≤ 255). Written as a clamp
-            // of a signed value, which compiles to a saturating pack alone (a plain `as u8`
-            // adds a mask).
-            for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
-                let s = (s0 + s1 + s2).wrapping_add(dd);
-                let q = ((u32::from(s) * m) >> 16) as i16;
-                *o = q.clamp(0, 255) as u8;
-            }
-        } else {
-            for (((o, &s0), &s1), &s2) in line.iter_mut().zip(v0).zip(v1).zip(v2) {
-                let s = (s0 + s1 + s2).wrapping_add(dd);
-                let q = ((u32::from(s) * m) >> 16) as u16;
-                *o = (q >> k) as u8;
-            }
-        }
-        post(y, line);
+        post(y, mean_row_3(&mut top, edges, out, wide));
+        post(y + 1, mean_row_3(&mut bottom, edges, out, wide));
+        y += 2;
     }
+    if y < h {
+        let (r0, r1, r2) = (row(y, -1), row(y, 0), row(y, 1));
+        for (((t, &p0), &p1), &p2) in top[1..=w].iter_mut().zip(r0).zip(r1).zip(r2) {
+            *t = u16::from(p0) + u16::from(p1) + u16::from(p2);
+        }
+        post(y, mean_row_3(&mut top, edges, out, wide));
+    }
+}
+
+/// Appends one output row of the 3×3 path to `out` and returns it: pads the vertical sums
+/// `v[1..=w]` by the border columns `edges` (source columns −1 and `w`), then each pixel is
+/// `q = ⌊(v₋₁ + v₀ + v₊₁ + dd)·m / 2¹⁶⌋`, a mean of bytes (≤ 255). Two spellings of the same
+/// value: for AVX2 (`wide`) the plain cast compiles best (multiply, mask, one pack per 16
+/// pixels); for SSE2 a clamp of the signed quotient does (a saturating pack without the mask).
+#[inline(always)]
+fn mean_row_3<'a>(
+    v: &mut [u16],
+    edges: (usize, usize),
+    out: &'a mut Vec<u8>,
+    wide: bool,
+) -> &'a mut [u8] {
+    let w = v.len() - 2;
+    v[0] = v[1 + edges.0];
+    v[w + 1] = v[1 + edges.1];
+    let (v0, v1, v2) = (&v[..w], &v[1..w + 1], &v[2..w + 2]);
+    let start = out.len();
+    out.resize(start + w, 0);
+    let line = &mut out[start..];
+    let quotient =
+        |s0: u16, s1: u16, s2: u16| (u32::from(s0 + s1 + s2 + DD_3X3) * u32::from(M_3X3)) >> 16;
+    let sums = line.iter_mut().zip(v0).zip(v1).zip(v2);
+    if wide {
+        for (((o, &s0), &s1), &s2) in sums {
+            *o = quotient(s0, s1, s2) as u8;
+        }
+    } else {
+        for (((o, &s0), &s1), &s2) in sums {
+            *o = (quotient(s0, s1, s2) as i16).clamp(0, 255) as u8;
+        }
+    }
+    line
 }
 
 /// The short-kernel 16-bit path (`kh ≤ 8`, high-half multiply): row sums in a ring of `kh` rows,
@@ -605,6 +658,12 @@ fn run<A: ToSum>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn constants_3x3() {
+        assert_eq!(fixed_point(9).0, u32::from(DD_3X3));
+        assert_eq!(mulhi_multiplier(9), Some((M_3X3, 0)));
+    }
 
     #[test]
     fn fixed_point_constants() {

@@ -39,7 +39,7 @@ struct Weigh<'a> {
 impl crate::simd::Kernel for Weigh<'_> {
     type Output = Vec<u8>;
     #[inline(always)]
-    fn run(self) -> Vec<u8> {
+    fn run(self, _wide: bool) -> Vec<u8> {
         match (self.channels, self.rgb) {
             (3, true) => weigh::<3, 0, 2>(self.data),
             (3, false) => weigh::<3, 2, 0>(self.data),
