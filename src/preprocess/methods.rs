@@ -168,14 +168,36 @@ impl ExactSizeIterator for IterativeThreshold<'_> {}
 /// first); `false` if the 3×3 division has no 16-bit form (it has; checked by the unit test
 /// below).
 fn inverse_threshold_blur3(src: &GrayImage, t: u8, out: &mut Vec<u8>) -> bool {
-    use super::{Border, border_interpolate};
     out.clear();
-    let Some((a, b, shift)) = count_to_pixel() else {
+    let Some(form) = count_to_pixel() else {
         return false;
     };
+    crate::simd::widest(SweepStep { src, t, out, form });
+    true
+}
+
+/// [`inverse_threshold_blur3`]'s loops, dispatched to AVX2 where the CPU has it (`crate::simd`).
+struct SweepStep<'a> {
+    src: &'a GrayImage,
+    t: u8,
+    out: &'a mut Vec<u8>,
+    form: (u16, u16, u32),
+}
+
+impl crate::simd::Kernel for SweepStep<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, _wide: bool) {
+        sweep_step_3x3(self.src, self.t, self.out, self.form)
+    }
+}
+
+#[inline(always)]
+fn sweep_step_3x3(src: &GrayImage, t: u8, out: &mut Vec<u8>, (a, b, shift): (u16, u16, u32)) {
+    use super::{Border, border_interpolate};
     let (w, h) = (src.width() as usize, src.height() as usize);
     if w == 0 || h == 0 {
-        return true;
+        return;
     }
     let px = src.as_raw();
     let (xl, xr) = (
@@ -184,27 +206,23 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8, out: &mut Vec<u8>) -> bool {
     );
     // Horizontal counts of one source row, through a padded 0/1 mask.
     let mut mask = vec![0u8; w + 2];
-    let mut counts = |y: usize, out: &mut [u8]| {
-        let row = &px[y * w..(y + 1) * w];
-        for (o, &v) in mask[1..=w].iter_mut().zip(row) {
-            *o = u8::from(v <= t);
-        }
-        mask[0] = mask[1 + xl];
-        mask[w + 1] = mask[1 + xr];
-        for (o, win) in out.iter_mut().zip(mask.windows(3)) {
-            *o = win[0] + win[1] + win[2];
-        }
-    };
+    let src_row = |y: usize| &px[y * w..(y + 1) * w];
     let row_of = |k: i64| border_interpolate(k, h as i64, Border::Reflect101);
     let mut ring = vec![0u8; 3 * w];
     let (r0, rest) = ring.split_at_mut(w);
     let (r1, r2) = rest.split_at_mut(w);
     let mut rows = [r0, r1, r2];
-    counts(row_of(-1), rows[0]);
-    counts(row_of(0), rows[1]);
+    row_counts(src_row(row_of(-1)), t, (xl, xr), &mut mask, rows[0]);
+    row_counts(src_row(row_of(0)), t, (xl, xr), &mut mask, rows[1]);
     out.reserve(w * h);
     for y in 0..h {
-        counts(row_of(y as i64 + 1), rows[2]);
+        row_counts(
+            src_row(row_of(y as i64 + 1)),
+            t,
+            (xl, xr),
+            &mut mask,
+            rows[2],
+        );
         {
             let (r0, r1, r2) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
             let start = out.len();
@@ -216,7 +234,22 @@ fn inverse_threshold_blur3(src: &GrayImage, t: u8, out: &mut Vec<u8>) -> bool {
         }
         rows.rotate_left(1);
     }
-    true
+}
+
+/// Horizontal 3-pixel counts of `v ≤ t` along `row` (border columns `edges`), through the padded
+/// 0/1 `mask` (`row.len() + 2` bytes). A function rather than a closure so that it is inlined
+/// into the AVX2 copy of the sweep step (a closure is a function of its own).
+#[inline(always)]
+fn row_counts(row: &[u8], t: u8, (xl, xr): (usize, usize), mask: &mut [u8], out: &mut [u8]) {
+    let w = row.len();
+    for (o, &v) in mask[1..=w].iter_mut().zip(row) {
+        *o = u8::from(v <= t);
+    }
+    mask[0] = mask[1 + xl];
+    mask[w + 1] = mask[1 + xr];
+    for (o, win) in out.iter_mut().zip(mask.windows(3)) {
+        *o = win[0] + win[1] + win[2];
+    }
 }
 
 /// The 3×3 box filter's output for a window of `k` white (255) pixels, `k = 0..=9`, written as
