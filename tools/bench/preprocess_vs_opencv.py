@@ -12,7 +12,10 @@ tools/oracle/regen.sh has created it):
 RAYON_NUM_THREADS=1 and OpenCV with cv2.setNumThreads(1). Two statistics per side: the median
 (criterion's median estimate; OpenCV's median over about a second of calls) and the best (fastest
 criterion sample per iteration; fastest single OpenCV call), which is the steadier number on a
-shared, loaded host. OpenCV is timed before and after `cargo bench`; the faster result is kept.
+shared, loaded host. The sides alternate: OpenCV, then N rounds of (`cargo bench`, OpenCV), and
+each side reports its lowest median and its best over its runs (OpenCV gets one run more). A
+shared virtual machine drifts by 10-20 % over minutes; alternating keeps that drift from
+favouring either side.
 """
 
 import argparse
@@ -69,24 +72,32 @@ def time_opencv(ops, budget=1.0):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-cargo", action="store_true", help="use the last criterion results")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="rounds of (cargo bench, OpenCV) after a first OpenCV run (default 2)")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     g = cv2.imread(FRAME, cv2.IMREAD_UNCHANGED)
     bgr = cv2.imread(COLOUR, cv2.IMREAD_COLOR)
     assert g is not None and g.shape == (1080, 1920) and g.dtype == np.uint8, FRAME
     ops = opencv_ops(g, bgr)
-    before = time_opencv(ops)
-    if not args.no_cargo:
-        cargo_bench("preprocess")
-    after = time_opencv(ops)
-    print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; "
+    rounds = max(1, args.rounds)
+    cv_runs = [time_opencv(ops)]
+    our_runs = []
+    for _ in range(rounds if not args.no_cargo else 1):
+        if not args.no_cargo:
+            cargo_bench("preprocess")
+        our_runs.append({key: criterion("preprocess", key) for key in ops})
+        cv_runs.append(time_opencv(ops))
+    print(f"OpenCV {cv2.__version__}, 1920x1080 (uw_1080p_10_inv), single thread; {len(our_runs)} "
+          f"seamark and {len(cv_runs)} OpenCV runs, alternating; lowest median and best of each side; "
           f"ratio = seamark / OpenCV (< 1: seamark faster)\n")
     print("| operation | seamark median (ms) | OpenCV median (ms) | ratio | seamark best (ms) | OpenCV best (ms) | ratio |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for key, (label, _) in ops.items():
-        ours_med, ours_best = criterion("preprocess", key)
-        cv_med = min(before[key][0], after[key][0])
-        cv_best = min(before[key][1], after[key][1])
+        ours_med = min(run[key][0] for run in our_runs)
+        ours_best = min(run[key][1] for run in our_runs)
+        cv_med = min(run[key][0] for run in cv_runs)
+        cv_best = min(run[key][1] for run in cv_runs)
         print(f"| {label} | {ours_med * 1e3:.3f} | {cv_med * 1e3:.3f} | {ours_med / cv_med:.2f} "
               f"| {ours_best * 1e3:.3f} | {cv_best * 1e3:.3f} | {ours_best / cv_best:.2f} |")
 
