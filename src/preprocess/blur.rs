@@ -665,6 +665,63 @@ mod tests {
         assert_eq!(mulhi_multiplier(9), Some((M_3X3, 0)));
     }
 
+    /// The 3×3 path, compiled for the baseline and dispatched (AVX2 where the CPU has it), gives
+    /// the bytes of the general separable filter with OpenCV's 16-bit rounding (`Scale::Fixed`),
+    /// for both borders, odd and even heights (the pairs of rows), widths around the vector
+    /// lengths, and the extremes of the sums. (The parity tests compare with OpenCV itself, on
+    /// whichever path the machine takes.)
+    #[test]
+    fn path_3x3_equals_the_separable_filter_on_both_instruction_sets() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let (dd, ds) = fixed_point(9);
+        for (w, h) in [
+            (1, 1),
+            (2, 1),
+            (1, 2),
+            (3, 3),
+            (15, 4),
+            (16, 5),
+            (17, 2),
+            (33, 7),
+            (64, 6),
+            (100, 9),
+        ] {
+            for fill in 0..3 {
+                let g = GrayImage::from_fn(w, h, |_, _| match fill {
+                    0 => image::Luma([next() as u8]),
+                    1 => image::Luma([255]),
+                    _ => image::Luma([if next() % 2 == 0 { 0 } else { 255 }]),
+                });
+                for border in [Border::Reflect101, Border::Replicate] {
+                    let scale = Scale::Fixed {
+                        dd,
+                        ds,
+                        vec_end: w as usize / 16 * 16,
+                    };
+                    let mut expect = Vec::new();
+                    run::<u16>(&g, 3, 3, border, scale, &mut expect, |_, _| {});
+                    let kernel = |out| Run3x3 {
+                        src: &g,
+                        border,
+                        out,
+                        post: |_: usize, _: &mut [u8]| {},
+                    };
+                    let (mut base, mut wide) = (Vec::new(), Vec::new());
+                    crate::simd::baseline(kernel(&mut base));
+                    crate::simd::widest(kernel(&mut wide));
+                    assert_eq!(base, expect, "baseline {w}x{h} fill {fill} {border:?}");
+                    assert_eq!(wide, expect, "dispatched {w}x{h} fill {fill} {border:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn fixed_point_constants() {
         // 3×3: ds = round(2^23 / 9) = 932068, dd = 4.

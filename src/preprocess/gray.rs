@@ -165,7 +165,7 @@ mod tests {
     /// The 16-bit split sum equals the 32-bit formula for every red and green value, for blue
     /// values spread over the range (the bound that makes the split exact does not depend on
     /// which channel is large), in both channel orders and with alpha, in the baseline and the
-    /// dispatched code. 65 536 + 7 pixels: the vector loops' remainders are covered too.
+    /// dispatched code. 262 · 256 + 7 pixels: the vector loops' remainders are covered too.
     #[test]
     fn split_sum_equals_the_formula() {
         for b in (0..=255u8).step_by(17).chain([1, 127, 128, 254, 255]) {

@@ -312,6 +312,16 @@ mod tests {
                 let mut fused = vec![1, 2, 3];
                 assert!(inverse_threshold_blur3(&g, t, &mut fused));
                 assert_eq!(fused, two_step.as_raw().as_slice(), "{w}x{h} t={t}");
+                // The baseline copy too (the call above takes the AVX2 one on AVX2 CPUs).
+                let mut base = Vec::new();
+                let form = count_to_pixel().expect("a 16-bit form");
+                crate::simd::baseline(SweepStep {
+                    src: &g,
+                    t,
+                    out: &mut base,
+                    form,
+                });
+                assert_eq!(base, fused, "baseline {w}x{h} t={t}");
                 let mut into = vec![9; 5];
                 inverse_threshold_blur_into(&g, t, &mut into);
                 assert_eq!(into, fused, "{w}x{h} t={t}");
