@@ -215,11 +215,12 @@ pub fn decode_with(bytes: &[u8], params: &DecodeParams) -> Result<Decoded, Error
         .ok();
     let mut orientation = 1;
     let mut image = decoded;
-    if params.apply_orientation && matches!(format, Format::Jpeg | Format::Png) {
-        if let Some(o) = exif.as_ref().and_then(exif_orientation) {
-            orientation = o;
-            image = apply_orientation(&image, o);
-        }
+    if params.apply_orientation
+        && matches!(format, Format::Jpeg | Format::Png)
+        && let Some(o) = exif.as_ref().and_then(exif_orientation)
+    {
+        orientation = o;
+        image = apply_orientation(&image, o);
     }
     Ok(Decoded {
         image,

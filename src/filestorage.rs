@@ -148,10 +148,10 @@ pub fn matrix(ctx: &Ctx, field: &str, node: &Node) -> Result<(usize, usize, Vec<
                     return Err(ctx.err(field, format!("unsupported type `{t}`")));
                 }
             }
-            if let Some(Node::Scalar { text, .. }) = node.get("type_id") {
-                if text != "opencv-matrix" {
-                    return Err(ctx.err(field, format!("unsupported type_id `{text}`")));
-                }
+            if let Some(Node::Scalar { text, .. }) = node.get("type_id")
+                && text != "opencv-matrix"
+            {
+                return Err(ctx.err(field, format!("unsupported type_id `{text}`")));
             }
             let get = |k: &str| {
                 node.get(k)

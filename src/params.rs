@@ -320,10 +320,10 @@ impl DetectorParameters {
             .as_map()
             .ok_or_else(|| ctx.err("", "expected a mapping of DetectorParameters fields"))?;
         // `writeDetectorParameters(fs, "name")` nests the fields in one named mapping.
-        if let [(_, inner)] = map {
-            if let Some(inner) = inner.as_map() {
-                map = inner;
-            }
+        if let [(_, inner)] = map
+            && let Some(inner) = inner.as_map()
+        {
+            map = inner;
         }
         for (key, node) in map {
             let value = match node {

@@ -314,7 +314,7 @@ pub fn point_polygon_test(polygon: &[Point2f], pt: Point2f, measure_dist: bool) 
             }
             counter += u32::from(dist > 0.0);
         }
-        return if counter % 2 == 0 { -1.0 } else { 1.0 };
+        return if counter.is_multiple_of(2) { -1.0 } else { 1.0 };
     }
 
     let mut min_dist_num = f32::MAX as f64;
@@ -358,7 +358,11 @@ pub fn point_polygon_test(polygon: &[Point2f], pt: Point2f, measure_dist: bool) 
         counter += u32::from(d > 0.0);
     }
     let result = (min_dist_num / min_dist_denom).sqrt();
-    if counter % 2 == 0 { -result } else { result }
+    if counter.is_multiple_of(2) {
+        -result
+    } else {
+        result
+    }
 }
 
 /// Perimeter of a curve, exactly as `cv::arcLength(curve, closed)` for `CV_32S` points

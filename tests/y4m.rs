@@ -256,7 +256,7 @@ impl Read for Trickle<'_> {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         self.calls += 1;
         let r = splitmix64(99, self.calls);
-        if r % 7 == 0 {
+        if r.is_multiple_of(7) {
             return Err(io::Error::new(io::ErrorKind::Interrupted, "signal"));
         }
         let n = ((r >> 8) % 13) as usize + 1;

@@ -199,12 +199,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         (None, Some(_)) => Intrinsics::Exif,
         (None, None) => Intrinsics::None,
     };
-    if let Some(l) = args.marker_length {
-        if !(l.is_finite() && l > 0.0) {
-            return Err(CliError::Message(format!(
-                "--marker-length must be a positive number of metres, got {l}"
-            )));
-        }
+    if let Some(l) = args.marker_length
+        && !(l.is_finite() && l > 0.0)
+    {
+        return Err(CliError::Message(format!(
+            "--marker-length must be a positive number of metres, got {l}"
+        )));
     }
     let marker_length = args.marker_length.unwrap_or(0.0);
     let options = args.batch.options(!matches!(intrinsics, Intrinsics::None));

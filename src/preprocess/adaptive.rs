@@ -58,7 +58,7 @@ pub(crate) fn adaptive_threshold_into(
     scratch: &mut AdaptiveScratch,
 ) -> Result<(), Error> {
     let b = params.block_size;
-    if b < 3 || b % 2 == 0 || b > MAX_KERNEL_SIDE {
+    if b < 3 || b.is_multiple_of(2) || b > MAX_KERNEL_SIDE {
         return Err(Error::InvalidArgument(format!(
             "adaptive threshold block size {b} must be odd and in 3..={MAX_KERNEL_SIDE}"
         )));

@@ -377,7 +377,8 @@ pub(super) fn adaptive_threshold_fast(
     }
     let segments = &mut scratch.segments;
     // Chunks whose output may come from the table (none beyond `vec_end`, see MeanRule).
-    let const_chunks = (vec_end / CHUNK).min(nch) + usize::from(vec_end >= w && w % CHUNK != 0);
+    let const_chunks =
+        (vec_end / CHUNK).min(nch) + usize::from(vec_end >= w && !w.is_multiple_of(CHUNK));
     for y0 in (0..h).step_by(TILE_ROWS) {
         let y1 = (y0 + TILE_ROWS).min(h);
         // The source rows the windows of output rows y0..y1 cover.
