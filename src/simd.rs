@@ -1,8 +1,9 @@
 //! Run-time choice of the vector instruction set for the few loops whose speed depends on it.
 //!
 //! The crate is compiled for baseline x86-64 (SSE2), so that one binary runs on every x86-64
-//! vehicle computer. Some loops — the channel gather of colour → gray above all — are several
-//! times faster with AVX2, and OpenCV dispatches such loops at run time. Calling an
+//! vehicle computer. Some loops are much faster with AVX2 — colour → gray 2.4× (the gather of
+//! interleaved channels), the 3×3 box filter and the iterative sweep's fused threshold + blur
+//! by a quarter to a third — and OpenCV dispatches such loops at run time. Calling an
 //! `#[target_feature]` function needs `unsafe`, which this crate forbids, so the dispatch is
 //! left to `pulp`: [`pulp::Arch`] detects the CPU once and runs a [`Kernel`] inside a function
 //! compiled with AVX2/FMA (x86-64-v3) when the CPU has them; the kernel's `#[inline(always)]` loop

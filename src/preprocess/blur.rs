@@ -462,7 +462,8 @@ fn direct_mulhi<const KH: usize>(rows: [&[u16]; KH], out: &mut [u8], dd: u16, m:
 }
 
 /// [`run_3x3`], dispatched to AVX2 where the CPU has it (`crate::simd`): the compiler's 256-bit
-/// version of the two loops takes about 30 % less time than the SSE2 one.
+/// version of the two loops takes about a quarter less time than the SSE2 one (measured on a
+/// 1920×1080 frame).
 struct Run3x3<'a, P> {
     src: &'a GrayImage,
     border: Border,
