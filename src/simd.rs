@@ -3,13 +3,13 @@
 //! The crate is compiled for baseline x86-64 (SSE2), so that one binary runs on every x86-64
 //! vehicle computer. Some loops are much faster with AVX2 — colour → gray 2.4× (the gather of
 //! interleaved channels), the 3×3 box filter and the iterative sweep's fused threshold + blur
-//! by a quarter to a third — and OpenCV dispatches such loops at run time. Safe code cannot
-//! call an `#[target_feature]` function, and this crate is all safe code (`forbid(unsafe_code)`),
-//! so the dispatch is left to `pulp`: [`pulp::Arch`] detects the CPU once and runs a [`Kernel`] inside a function
-//! compiled with AVX2/FMA (x86-64-v3) when the CPU has them; the kernel's `#[inline(always)]` loop
-//! is inlined there and vectorised for AVX2 by the compiler. The loops are integer
-//! arithmetic, so their results do not depend on the instruction set (tests compare the
-//! dispatched and the baseline code).
+//! by a quarter to a third — and OpenCV dispatches such loops at run time. Safe code may call an
+//! `#[target_feature]` function only from code compiled with that feature, and this crate is all
+//! safe code (`forbid(unsafe_code)`), so the run-time switch is left to `pulp`: [`pulp::Arch`]
+//! detects the CPU once and runs a [`Kernel`] inside a function compiled with AVX2/FMA
+//! (x86-64-v3) when the CPU has them; the kernel's `#[inline(always)]` loop is inlined there and
+//! vectorised for AVX2 by the compiler. The loops are integer arithmetic, so their results do not
+//! depend on the instruction set (tests compare the dispatched and the baseline code).
 //!
 //! On other targets (aarch64 has NEON as its baseline, wasm32 has no run-time choice) the
 //! kernel simply runs.
