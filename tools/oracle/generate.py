@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, detect, dictionaries, pose, preprocess, random_images, refine, samples
+from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, refine, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -32,6 +32,7 @@ def main(argv):
         t0 = time.time()
         STAGES[name]()
         print(f"oracle: {name} done in {time.time() - t0:.1f} s", file=sys.stderr)
+    print(cpu.report(), file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import numpy as np
 
 from .common import GOLDEN, ROOT, f32, sha256, write_json
 from .corpus import opencv_gray
+from .cpu import normalize_minmax
 
 OUT = os.path.join(GOLDEN, "detect")
 FALLBACK_DICTIONARY = "DICT_4X4_50"
@@ -91,12 +92,12 @@ def result(det, gray):
 def method_clahe(gray):
     g = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
     g = cv2.bitwise_not(g)
-    g = cv2.normalize(g, None, 0, 255, cv2.NORM_MINMAX)
+    g = normalize_minmax(g, 0, 255)
     return cv2.blur(g, (3, 3))
 
 
 def method_normalize(gray):
-    g = cv2.normalize(gray, None, 0, 255, cv2.NORM_MINMAX)
+    g = normalize_minmax(gray, 0, 255)
     return cv2.bitwise_not(g)
 
 

@@ -4,7 +4,7 @@ gray image and every random image, over a spread of parameters.
 An operation is named by a spec string that the Rust tests parse (tests/preprocess_parity.rs):
 
     clahe:CLIP:COLSxROWS     cv2.createCLAHE(CLIP, (COLS, ROWS)).apply(g)
-    normalize:ALPHA:BETA     cv2.normalize(g, None, ALPHA, BETA, NORM_MINMAX)
+    normalize:ALPHA:BETA     cv2.normalize(g, None, ALPHA, BETA, NORM_MINMAX)  (as on an FMA CPU: cpu.py)
     invert                   cv2.bitwise_not(g)
     blur:WxH                 cv2.blur(g, (W, H))            (BORDER_REFLECT_101)
     threshold:T              cv2.threshold(g, T, 255, THRESH_BINARY)
@@ -29,6 +29,7 @@ import numpy as np
 from . import random_images
 from .common import FIXTURES, GOLDEN, ROOT, sha256, write_json
 from .corpus import opencv_gray
+from .cpu import normalize_minmax
 
 SMALL = 256
 DIGEST = 32
@@ -67,7 +68,7 @@ def run(spec, g):
     if name == "clahe":
         return cv2.createCLAHE(float(args[0]), wh(args[1])).apply(g)
     if name == "normalize":
-        return cv2.normalize(g, None, float(args[0]), float(args[1]), cv2.NORM_MINMAX)
+        return normalize_minmax(g, float(args[0]), float(args[1]))
     if name == "invert":
         return cv2.bitwise_not(g)
     if name == "blur":
@@ -83,10 +84,10 @@ def run(spec, g):
         return cv2.adaptiveThreshold(g, 255, cv2.ADAPTIVE_THRESH_MEAN_C, kind, int(args[0]), float(args[1]))
     if name == "method_clahe":
         c = cv2.createCLAHE(2.0, (8, 8)).apply(g)
-        n = cv2.normalize(cv2.bitwise_not(c), None, 0, 255, cv2.NORM_MINMAX)
+        n = normalize_minmax(cv2.bitwise_not(c), 0, 255)
         return cv2.blur(n, (3, 3))
     if name == "method_normalize":
-        return cv2.bitwise_not(cv2.normalize(g, None, 0, 255, cv2.NORM_MINMAX))
+        return cv2.bitwise_not(normalize_minmax(g, 0, 255))
     raise ValueError(spec)
 
 

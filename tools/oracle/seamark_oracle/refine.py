@@ -477,7 +477,9 @@ def build_info():
 
 def export():
     cv2.setNumThreads(1)
-    assert cv2.ipp.useIPP(), "the goldens are for OpenCV with IPP enabled (the default)"
+    # check.sh's `noipp` setting regenerates without IPP, into a copy, to measure what IPP changes.
+    assert cv2.ipp.useIPP() or os.environ.get("SEAMARK_ORACLE_SETTING") == "noipp", \
+        "the goldens are for OpenCV with IPP enabled (the default)"
     grays = fixture_grays()
     loaders = {f["name"]: {"loader": loader, "sha256": sha256(img)} for f, img, loader in grays}
     write_json(os.path.join(GOLDEN, "refine_subpix.json"),
