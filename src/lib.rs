@@ -44,6 +44,7 @@ pub mod preprocess;
 pub mod pyramid;
 pub mod refine;
 mod simd;
+pub mod simulate;
 pub mod warp;
 pub mod y4m;
 

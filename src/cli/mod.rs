@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod detect;
 mod dictionaries;
 mod preprocess;
+mod simulate;
 
 // The batch machinery behind `seamark detect` (issue 6).
 pub mod atomic;
@@ -41,6 +42,10 @@ enum Command {
     /// Run one pre-processing operation (byte-identical to OpenCV 4.14) on an image and write the
     /// result as an 8-bit gray PNG: seamark preprocess OP [OPTIONS] INPUT OUTPUT.
     Preprocess(preprocess::Args),
+    /// Render a seeded set of underwater images (flat and 3D binary markers, turbidity,
+    /// backscatter, spotlight, fouling, blur, snow, noise, compression) with ground truth:
+    /// seamark simulate --seed N --count K [OPTIONS] OUT_DIR.
+    Simulate(simulate::Args),
 }
 
 /// A failure the CLI reports on stderr before exiting with status 2.
@@ -80,6 +85,7 @@ pub fn run() -> ExitCode {
         Command::Detect(args) => detect::run(*args),
         Command::Dictionaries(args) => dictionaries::run(args),
         Command::Preprocess(args) => preprocess::run(args),
+        Command::Simulate(args) => simulate::run(args),
     };
     match result {
         Ok(code) => code,

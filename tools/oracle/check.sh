@@ -74,6 +74,10 @@ run_setting() {
     return 1
   fi
   grep '^oracle: OpenCV' "$scratch/$name.log" | sed "s/^/[$name] /" || true
+  # What made the regenerated files (recorded, not compared).
+  "$oracle_python" -c 'import json, sys; b = json.load(open(sys.argv[1]))["build"]
+print("[%s] build: %s; OpenBLAS %s" % (sys.argv[2], b.get("ipp"), b.get("openblas_core")))' \
+    "$copy/tests/fixtures/golden/refine_subpix.json" "$name" || true
   local status=0
   "$oracle_python" "$here/compare.py" "$top" "$copy" --label "$name" "${flags[@]}" || status=$?
   echo "[$name] ${SETTINGS[$name]:-(this CPU as it is)}: $(( $(date +%s) - start )) s"

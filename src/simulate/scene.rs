@@ -1,0 +1,531 @@
+//! Random scenes with ground truth: a benchmark set is its seed and its options. Every parameter
+//! is drawn from a range (water, light, range, viewing angle, fouling, blur, snow, noise,
+//! compression), so a set is diverse by construction rather than one look.
+
+use super::model::{Enclosure, EnclosureShape, MarkerKind, MarkerModel, V3};
+use super::render::{
+    self, PlacedMarker, Scene, Spotlight, Structure, Water, first_marker_at, pixel_ray,
+};
+use super::rng::Rng;
+use super::sensor::{self, Sensor};
+use crate::Error;
+use crate::dictionary::PredefinedDictionary;
+use crate::pose::{Camera, Distortion, Pose};
+use image::RgbImage;
+use nalgebra::{Matrix3, Rotation3, Unit};
+use serde_json::{Value, json};
+
+/// The kinds of marker a set may contain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KindChoice {
+    /// Printed markers on the structure.
+    Flat,
+    /// 3D binary markers.
+    Binary3d,
+}
+
+impl KindChoice {
+    /// Parses `flat` or `3d`.
+    pub fn from_name(name: &str) -> Result<KindChoice, Error> {
+        match name.trim() {
+            "flat" => Ok(KindChoice::Flat),
+            "3d" => Ok(KindChoice::Binary3d),
+            other => Err(Error::InvalidArgument(format!(
+                "unknown marker kind {other:?} (kinds: flat, 3d)"
+            ))),
+        }
+    }
+}
+
+/// What a simulated set holds.
+#[derive(Debug, Clone)]
+pub struct SimulationOptions {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Marker kinds to draw from (at least one).
+    pub kinds: Vec<KindChoice>,
+    /// The dictionary of every marker.
+    pub dictionary: PredefinedDictionary,
+    /// Days since deployment of every image; `None`: each image its own, 0–60 days.
+    pub days: Option<f64>,
+    /// Rays per pixel along each axis (2: four rays per pixel).
+    pub samples: u32,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        SimulationOptions {
+            width: 1280,
+            height: 720,
+            kinds: vec![KindChoice::Flat, KindChoice::Binary3d],
+            dictionary: PredefinedDictionary::Dict4x4_50,
+            days: None,
+            samples: 2,
+        }
+    }
+}
+
+/// A seeded set of simulated images sharing one camera.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    seed: u64,
+    options: SimulationOptions,
+    camera: Camera,
+}
+
+/// One simulated image and its ground truth.
+#[derive(Debug, Clone)]
+pub struct SimulatedImage {
+    /// The colour image as the camera records it (before any compression).
+    pub image: RgbImage,
+    /// JPEG quality the scene asks for (`None`: lossless).
+    pub jpeg_quality: Option<u8>,
+    /// The ground truth (see [`Simulation::image`]).
+    pub truth: Value,
+    /// The scene that was rendered.
+    pub scene: Scene,
+}
+
+fn rotation_matrix(r: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [
+        [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+        [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+        [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+    ]
+}
+
+fn arr(v: V3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Rounds for the truth file: millimetres and thousandths are plenty, and short numbers keep
+/// the file readable.
+fn round(v: f64, digits: i32) -> f64 {
+    let k = 10f64.powi(digits);
+    (v * k).round() / k
+}
+
+impl Simulation {
+    /// The set `seed` with `options`.
+    pub fn new(seed: u64, options: SimulationOptions) -> Result<Simulation, Error> {
+        if options.width < 64
+            || options.height < 64
+            || options.width > 8192
+            || options.height > 8192
+        {
+            return Err(Error::InvalidArgument(format!(
+                "image size {}x{} must be between 64x64 and 8192x8192",
+                options.width, options.height
+            )));
+        }
+        if options.kinds.is_empty() {
+            return Err(Error::InvalidArgument("no marker kind chosen".into()));
+        }
+        if let Some(d) = options.days
+            && !(d.is_finite() && (0.0..=3650.0).contains(&d))
+        {
+            return Err(Error::InvalidArgument(format!(
+                "days {d} must be between 0 and 3650"
+            )));
+        }
+        let mut rng = Rng::new(seed).fork(0);
+        let (w, h) = (options.width as f64, options.height as f64);
+        let fx = w * rng.uniform(0.75, 1.05);
+        let fy = fx * rng.uniform(0.995, 1.005);
+        let cx = w / 2.0 + w * rng.uniform(-0.015, 0.015);
+        let cy = h / 2.0 + h * rng.uniform(-0.015, 0.015);
+        let dist = [
+            rng.uniform(-0.25, 0.05),
+            rng.uniform(-0.05, 0.12),
+            rng.uniform(-0.002, 0.002),
+            rng.uniform(-0.002, 0.002),
+            0.0,
+        ];
+        let camera = Camera::new(fx, fy, cx, cy)?
+            .with_distortion(Distortion::new(&dist)?)
+            .with_image_size(options.width, options.height);
+        Ok(Simulation {
+            seed,
+            options,
+            camera,
+        })
+    }
+
+    /// The set's camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The options.
+    pub fn options(&self) -> &SimulationOptions {
+        &self.options
+    }
+
+    /// Image `index` of the set: rendered, with its truth: `{"index", "days", "water": {...},
+    /// "light": {...}, "sensor": {...}, "markers": [{"dictionary", "id", "kind", "shape",
+    /// "side_m", "corners" (OpenCV's order and pixel convention), "range_m", "rvec", "tvec",
+    /// "view_angle_deg", "fouling"}]}`.
+    pub fn image(&self, index: u64) -> SimulatedImage {
+        let mut rng = Rng::new(self.seed).fork(index + 1);
+        let (scene, truth, jpeg_quality) = self.sample_scene(&mut rng, index);
+        let radiance = render::render_radiance(&scene, self.options.samples);
+        let s = &truth["sensor"];
+        let sensor = Sensor {
+            blur_sigma: s["blur_sigma_px"].as_f64().unwrap_or(0.0),
+            snow_per_mpx: s["snow_per_mpx"].as_f64().unwrap_or(0.0),
+            exposure: s["exposure"].as_f64().unwrap_or(1.0),
+            noise_sigma: s["noise_sigma"].as_f64().unwrap_or(0.0),
+        };
+        let image = sensor::expose(
+            radiance,
+            scene.width,
+            scene.height,
+            &sensor,
+            &mut rng.fork(7),
+        );
+        SimulatedImage {
+            image,
+            jpeg_quality,
+            truth,
+            scene,
+        }
+    }
+
+    fn sample_scene(&self, rng: &mut Rng, index: u64) -> (Scene, Value, Option<u8>) {
+        let o = &self.options;
+        let (w, h) = (o.width as f64, o.height as f64);
+        let dict = o.dictionary.get();
+        // Water: turbidity spreads attenuation and veil over an order of magnitude.
+        let turbidity = rng.log_uniform(0.4, 6.0);
+        let c_g = 0.03 + turbidity * rng.uniform(0.04, 0.10);
+        let attenuation = [
+            c_g + rng.uniform(0.25, 0.55),
+            c_g,
+            c_g * rng.uniform(1.0, 1.5),
+        ];
+        let veil_level = turbidity * rng.uniform(0.008, 0.04);
+        let veil = [
+            veil_level * rng.uniform(0.15, 0.4),
+            veil_level * rng.uniform(0.7, 1.0),
+            veil_level * rng.uniform(0.6, 1.0),
+        ];
+        let spot_on = rng.chance(0.85);
+        let ambient_level = if spot_on {
+            rng.uniform(0.0, 0.5)
+        } else {
+            rng.uniform(0.3, 1.0)
+        };
+        let ambient = [
+            ambient_level * rng.uniform(0.2, 0.5),
+            ambient_level * rng.uniform(0.7, 1.0),
+            ambient_level * rng.uniform(0.7, 1.0),
+        ];
+        let water = Water {
+            attenuation,
+            veil,
+            ambient,
+        };
+        let days = o.days.unwrap_or_else(|| rng.uniform(0.0, 60.0));
+        let growth_days = rng.uniform(20.0, 80.0);
+        let site_fouling = 1.0 - (-days / growth_days).exp();
+        let blur_sigma = (0.3 + turbidity * rng.uniform(0.03, 0.25)) * (w / 1280.0).max(0.25);
+        let sensor = json!({
+            "blur_sigma_px": round(blur_sigma, 3),
+            "snow_per_mpx": round(turbidity * rng.uniform(0.0, 250.0), 1),
+            "exposure": round(rng.uniform(0.6, 1.1), 3),
+            "noise_sigma": round(rng.uniform(1.0, 8.0), 2),
+        });
+        let jpeg_quality = rng.chance(0.5).then(|| 55 + rng.below(41) as u8);
+        let spot_params = (
+            [
+                rng.uniform(-0.4, 0.4),
+                rng.uniform(-0.3, 0.1),
+                rng.uniform(-0.1, 0.1),
+            ],
+            rng.uniform(18f64, 40.0).to_radians(),
+            rng.uniform(1.5, 4.0),
+            rng.uniform(0.5, 3.0),
+        );
+        let structure_albedo = {
+            let g = rng.uniform(0.12, 0.45);
+            [g * rng.uniform(0.8, 1.1), g, g * rng.uniform(0.8, 1.05)]
+        };
+        // Geometry: retried until every marker is inside the image, facing the camera and not
+        // hidden behind another marker's enclosure.
+        for _attempt in 0..200 {
+            let count = 1 + rng.below(3) as usize;
+            let range = rng.log_uniform(0.8, 5.0);
+            let aim = [rng.uniform(0.2, 0.8) * w, rng.uniform(0.2, 0.8) * h];
+            let q = pixel_ray(&self.camera, aim);
+            let view = V3::new(q[0], q[1], 1.0).normalize();
+            let centre = view * range;
+            // The structure's normal: back towards the camera, tilted up to ~65°.
+            let tilt = rng
+                .uniform(0.0, 65f64.to_radians())
+                .min(rng.uniform(0.0, 1.2));
+            let tilt_axis_angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let perp = {
+                let a = if view.x.abs() < 0.9 { V3::x() } else { V3::y() };
+                let p = view.cross(&a).normalize();
+                Rotation3::from_axis_angle(&Unit::new_normalize(view), tilt_axis_angle) * p
+            };
+            let normal = Rotation3::from_axis_angle(&Unit::new_normalize(perp), tilt) * (-view);
+            // Structure frame: z = normal, y = world up (the camera rolls about its axis).
+            let roll = rng.uniform(-0.6, 0.6);
+            let cam_up = Rotation3::from_axis_angle(&Unit::new_normalize(V3::z()), roll)
+                * V3::new(0.0, -1.0, 0.0);
+            let y_s = (cam_up - normal * cam_up.dot(&normal)).normalize();
+            let x_s = y_s.cross(&normal);
+            let r_s = Matrix3::from_columns(&[x_s, y_s, normal]);
+            let up_tilt =
+                V3::new(rng.uniform(-0.15, 0.15), 1.0, rng.uniform(-0.3, 0.3)).normalize();
+            let up = r_s * up_tilt;
+            // Markers.
+            let mut ids: Vec<usize> = Vec::new();
+            let mut placed: Vec<(MarkerModel, V3, f64)> = Vec::new(); // model, offset, roll
+            let mut meta: Vec<(KindChoice, Option<EnclosureShape>, bool)> = Vec::new();
+            for k in 0..count {
+                let kind = o.kinds[rng.below(o.kinds.len() as u64) as usize];
+                let (model_kind, side, shape, relief) = match kind {
+                    KindChoice::Flat => (MarkerKind::Flat, rng.uniform(0.10, 0.30), None, false),
+                    KindChoice::Binary3d => {
+                        let shape = EnclosureShape::ALL[rng.below(3) as usize];
+                        let relief = rng.chance(0.3);
+                        let e = Enclosure {
+                            shape,
+                            relief_period: relief.then_some(0.02),
+                            ..Enclosure::default()
+                        };
+                        (
+                            MarkerKind::Binary3d(e),
+                            rng.uniform(0.10, 0.20),
+                            Some(shape),
+                            relief,
+                        )
+                    }
+                };
+                let mut id = rng.below(dict.len() as u64) as usize;
+                while ids.contains(&id) {
+                    id = (id + 1) % dict.len();
+                }
+                ids.push(id);
+                let bits = dict.marker_bits(id, 0);
+                let model = MarkerModel::new(&bits, dict.marker_size(), 1, side, model_kind);
+                let offset = if k == 0 {
+                    V3::zeros()
+                } else {
+                    let (prev, poff, _) = &placed[rng.below(placed.len() as u64) as usize];
+                    let a = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+                    let gap =
+                        prev.footprint_radius() + model.footprint_radius() + rng.uniform(0.03, 0.3);
+                    poff + V3::new(a.cos() * gap, a.sin() * gap, 0.0)
+                };
+                let too_close = placed.iter().any(|(m, off, _)| {
+                    (off - offset).norm() < m.footprint_radius() + model.footprint_radius()
+                });
+                if too_close {
+                    ids.pop();
+                    continue;
+                }
+                let mroll = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+                meta.push((kind, shape, relief));
+                placed.push((model, offset, mroll));
+            }
+            let standoff0 = placed[0].0.standoff();
+            let origin = centre - r_s * V3::new(0.0, 0.0, standoff0);
+            let fouling_seed = rng.next_u64();
+            let markers: Vec<PlacedMarker> = placed
+                .iter()
+                .enumerate()
+                .map(|(i, (m, off, mroll))| {
+                    let r_m = r_s
+                        * Rotation3::from_axis_angle(&Unit::new_normalize(V3::z()), *mroll)
+                            .into_inner();
+                    let t_m = origin + r_s * (off + V3::new(0.0, 0.0, m.standoff()));
+                    PlacedMarker {
+                        model: m.clone(),
+                        pose: Pose::from_rotation_tvec(rotation_matrix(&r_m), arr(t_m)),
+                        fouling: (site_fouling * rng.uniform(0.7, 1.2)).clamp(0.0, 0.95),
+                        fouling_seed: fouling_seed.wrapping_add(i as u64),
+                    }
+                })
+                .collect();
+            let spotlight = spot_on.then(|| {
+                let pos = V3::new(spot_params.0[0], spot_params.0[1], spot_params.0[2]);
+                let jitter = V3::new(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.0);
+                let dir = ((centre - pos).normalize() + jitter).normalize();
+                Spotlight {
+                    position: arr(pos),
+                    direction: arr(dir),
+                    half_angle: spot_params.1,
+                    intensity: spot_params.2,
+                    backscatter: spot_params.3,
+                }
+            });
+            let scene = Scene {
+                width: o.width,
+                height: o.height,
+                camera: self.camera.clone(),
+                markers,
+                structure: Structure {
+                    pose: Pose::from_rotation_tvec(rotation_matrix(&r_s), arr(origin)),
+                    albedo: structure_albedo,
+                    texture_seed: rng.next_u64(),
+                    fouling: site_fouling,
+                },
+                water: water.clone(),
+                spotlight,
+                up: arr(up),
+            };
+            let Some(marker_truth) = self.marker_truth(&scene, &ids, &meta) else {
+                continue;
+            };
+            let truth = json!({
+                "index": index,
+                "days": round(days, 2),
+                "water": {
+                    "turbidity": round(turbidity, 3),
+                    "attenuation_per_m": attenuation.map(|v| round(v, 4)),
+                    "veil": veil.map(|v| round(v, 5)),
+                    "ambient": ambient.map(|v| round(v, 4)),
+                },
+                "light": scene.spotlight.as_ref().map(|s| json!({
+                    "position_m": s.position.map(|v| round(v, 3)),
+                    "direction": s.direction.map(|v| round(v, 4)),
+                    "half_angle_deg": round(s.half_angle.to_degrees(), 2),
+                    "intensity": round(s.intensity, 3),
+                })),
+                "sensor": sensor,
+                "compression": jpeg_quality.map_or(json!("png"), |q| json!({"jpeg_quality": q})),
+                "markers": marker_truth,
+            });
+            return (scene, truth, jpeg_quality);
+        }
+        // Unreachable in practice (a face-on marker in the middle always fits); keep a scene
+        // without markers rather than panic.
+        let scene = Scene {
+            width: o.width,
+            height: o.height,
+            camera: self.camera.clone(),
+            markers: Vec::new(),
+            structure: Structure {
+                pose: Pose::from_rotation_tvec(
+                    [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]],
+                    [0.0, 0.0, 3.0],
+                ),
+                albedo: structure_albedo,
+                texture_seed: 1,
+                fouling: 0.0,
+            },
+            water,
+            spotlight: None,
+            up: [0.0, -1.0, 0.0],
+        };
+        let truth = json!({"index": index, "days": days, "markers": []});
+        (scene, truth, jpeg_quality)
+    }
+
+    /// The truth of every marker, or `None` if one of them is not wholly and clearly in view.
+    fn marker_truth(
+        &self,
+        scene: &Scene,
+        ids: &[usize],
+        meta: &[(KindChoice, Option<EnclosureShape>, bool)],
+    ) -> Option<Vec<Value>> {
+        let (w, h) = (scene.width as f64, scene.height as f64);
+        let mut out = Vec::new();
+        for (i, m) in scene.markers.iter().enumerate() {
+            let cam: Vec<[f64; 3]> = m
+                .model
+                .corners()
+                .iter()
+                .map(|c| m.pose.transform(arr(*c)))
+                .collect();
+            if cam.iter().any(|p| p[2] < 0.2) {
+                return None;
+            }
+            let px: Vec<[f64; 2]> = cam
+                .iter()
+                .map(|p| self.camera.project_camera_point(*p))
+                .collect();
+            let margin = 4.0;
+            if px.iter().any(|p| {
+                p[0] < margin || p[1] < margin || p[0] > w - 1.0 - margin || p[1] > h - 1.0 - margin
+            }) {
+                return None;
+            }
+            // Facing the camera: the face's normal against the line of sight to its centre.
+            let r = m.pose.rotation;
+            let n = V3::new(r[0][2], r[1][2], r[2][2]);
+            let t = V3::new(m.pose.tvec[0], m.pose.tvec[1], m.pose.tvec[2]);
+            let cos_view = n.dot(&(-t).normalize());
+            if cos_view < 0.35 {
+                return None;
+            }
+            // Nothing else in front of its corners (just inside them) or its centre.
+            let centre = self.camera.project_camera_point(m.pose.tvec);
+            let mut probes = vec![centre];
+            probes.extend(px.iter().map(|p| {
+                [
+                    p[0] + (centre[0] - p[0]) * 0.03,
+                    p[1] + (centre[1] - p[1]) * 0.03,
+                ]
+            }));
+            if probes
+                .iter()
+                .any(|p| first_marker_at(scene, *p).map(|h| h.0) != Some(i))
+            {
+                return None;
+            }
+            // At least 3 px per module: smaller markers are not a fair question.
+            let side_px = (0..4)
+                .map(|k| {
+                    let (a, b) = (px[k], px[(k + 1) % 4]);
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let cells = (scene_dict_cells(self.options.dictionary)) as f64;
+            if side_px < 3.0 * cells {
+                return None;
+            }
+            let (kind, shape, relief) = meta[i];
+            out.push(json!({
+                "dictionary": self.options.dictionary.name(),
+                "id": ids[i],
+                "kind": match kind { KindChoice::Flat => "flat", KindChoice::Binary3d => "3d" },
+                "shape": shape.map(|s| s.name()),
+                "relief": relief,
+                "side_m": round(m.model.side, 4),
+                "corners": px.iter().map(|p| [round(p[0], 3), round(p[1], 3)]).collect::<Vec<_>>(),
+                "range_m": round(m.pose.distance(), 4),
+                "view_angle_deg": round(cos_view.clamp(-1.0, 1.0).acos().to_degrees(), 2),
+                "rvec": m.pose.rvec.map(|v| round(v, 6)),
+                "tvec": m.pose.tvec.map(|v| round(v, 6)),
+                "fouling": round(m.fouling, 3),
+            }));
+        }
+        Some(out)
+    }
+}
+
+fn scene_dict_cells(d: PredefinedDictionary) -> usize {
+    d.get().marker_size() + 2
+}
+
+/// The camera as an OpenCV `FileStorage` YAML file (`camera_matrix`, `distortion_coefficients`,
+/// `image_width`, `image_height`), the format `seamark detect --camera` reads.
+pub fn camera_file_yaml(camera: &Camera, width: u32, height: u32) -> String {
+    let k = camera.matrix();
+    let d = camera.distortion().coefficients();
+    let num = |v: f64| format!("{v:e}");
+    let kd: Vec<String> = k.iter().flatten().map(|v| num(*v)).collect();
+    let dd: Vec<String> = d.iter().map(|v| num(*v)).collect();
+    format!(
+        "%YAML:1.0\n---\nimage_width: {width}\nimage_height: {height}\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: {}\n   dt: d\n   data: [ {} ]\n",
+        kd.join(", "),
+        dd.len(),
+        dd.join(", ")
+    )
+}

@@ -1,0 +1,94 @@
+//! `seamark simulate`: the files it writes, and its errors.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn seamark(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_seamark"))
+        .args(args)
+        .output()
+        .expect("run seamark")
+}
+
+fn temp(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("seamark-cli-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn writes_images_camera_and_truth() {
+    let dir = temp("simulate");
+    let out = dir.to_str().unwrap();
+    let args = [
+        "simulate",
+        "--seed",
+        "3",
+        "--count",
+        "3",
+        "--size",
+        "200x150",
+        "--samples",
+        "1",
+        "--kinds",
+        "3d",
+        "--days",
+        "20",
+        out,
+    ];
+    let r = seamark(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("truth.json")).unwrap()).unwrap();
+    assert_eq!(truth["seed"], 3);
+    let images = truth["images"].as_array().unwrap();
+    assert_eq!(images.len(), 3);
+    for im in images {
+        assert_eq!(im["days"], 20.0);
+        let file = dir.join(im["file"].as_str().unwrap());
+        let img = image::open(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        assert_eq!((img.width(), img.height()), (200, 150));
+        for m in im["markers"].as_array().unwrap() {
+            assert_eq!(m["kind"], "3d");
+            assert_eq!(m["dictionary"], "DICT_4X4_50");
+        }
+    }
+    let cam = std::fs::read_to_string(dir.join("camera.yml")).unwrap();
+    let cam = seamark::pose::parse_camera_file(&cam, "camera.yml").unwrap();
+    assert_eq!(cam.image_size(), Some((200, 150)));
+    assert_eq!(cam.fx(), truth["camera"]["fx"].as_f64().unwrap());
+
+    // The same command again: refused (a set is there), then replaced with --overwrite, and
+    // identical (deterministic per seed).
+    let before = std::fs::read(dir.join("truth.json")).unwrap();
+    let again = seamark(&args);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--overwrite"));
+    let mut with = args.to_vec();
+    with.insert(1, "--overwrite");
+    assert!(seamark(&with).status.success());
+    assert_eq!(std::fs::read(dir.join("truth.json")).unwrap(), before);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_options_are_clear_errors() {
+    let dir = temp("simulate-bad");
+    let out = dir.to_str().unwrap();
+    for (args, says) in [
+        (vec!["--kinds", "cube"], "unknown marker kind"),
+        (vec!["--size", "10x10"], "between 64x64"),
+        (vec!["--size", "large"], "WIDTHxHEIGHT"),
+        (vec!["--dict", "9x9_1"], "9x9_1"),
+        (vec!["--days=-3"], "days"),
+    ] {
+        let mut a = vec!["simulate", "--seed", "1", "--count", "1"];
+        a.extend(args.iter().copied());
+        a.push(out);
+        let r = seamark(&a);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    assert!(!dir.join("truth.json").exists());
+}
