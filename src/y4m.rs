@@ -651,6 +651,35 @@ fn read_header_line<R: Read>(
     }
 }
 
+/// The chroma planes (Cb, then Cr) of a `420jpeg` frame of `image`: full-range BT.601 (JFIF)
+/// colour differences, each the mean of a 2×2 block (edge blocks of odd sizes use the pixels
+/// they have), `⌈w/2⌉ × ⌈h/2⌉` samples per plane. With [`crate::preprocess::gray::rgb_to_gray`]
+/// as the luma plane this is the frame ffmpeg's `yuvj420p` would hold.
+pub fn rgb_to_420jpeg_chroma(image: &image::RgbImage) -> Vec<u8> {
+    let (w, h) = image.dimensions();
+    let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+    let mut cb = Vec::with_capacity((cw * ch) as usize);
+    let mut cr = Vec::with_capacity((cw * ch) as usize);
+    for by in 0..ch {
+        for bx in 0..cw {
+            let (mut sb, mut sr, mut n) = (0.0f64, 0.0f64, 0.0f64);
+            for y in 2 * by..(2 * by + 2).min(h) {
+                for x in 2 * bx..(2 * bx + 2).min(w) {
+                    let p = image.get_pixel(x, y);
+                    let (r, g, b) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+                    sb += -0.168_736 * r - 0.331_264 * g + 0.5 * b;
+                    sr += 0.5 * r - 0.418_688 * g - 0.081_312 * b;
+                    n += 1.0;
+                }
+            }
+            cb.push((128.0 + sb / n).round().clamp(0.0, 255.0) as u8);
+            cr.push((128.0 + sr / n).round().clamp(0.0, 255.0) as u8);
+        }
+    }
+    cb.extend_from_slice(&cr);
+    cb
+}
+
 /// Writes a YUV4MPEG2 stream: the header on creation, then frames. Used by the tests and the
 /// sample generator; `write_gray_frame` fills chroma with neutral 128 (and alpha with 255).
 #[derive(Debug)]
@@ -748,6 +777,17 @@ fn invalid(msg: &str) -> io::Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chroma_of_gray_is_neutral_and_of_red_is_red() {
+        let grey = image::RgbImage::from_pixel(5, 3, image::Rgb([90, 90, 90]));
+        let c = rgb_to_420jpeg_chroma(&grey);
+        assert_eq!(c.len(), 2 * 3 * 2); // ⌈5/2⌉ × ⌈3/2⌉ per plane
+        assert!(c.iter().all(|&v| v == 128));
+        let red = image::RgbImage::from_pixel(2, 2, image::Rgb([255, 0, 0]));
+        // JFIF: Cb = 128 − 0.168736·255 = 85, Cr = 128 + 0.5·255 = 255.5 → 255.
+        assert_eq!(rgb_to_420jpeg_chroma(&red), vec![85, 255]);
+    }
 
     fn parse(line: &str) -> Result<Y4mHeader, Error> {
         Y4mHeader::parse(line.as_bytes(), &Y4mLimits::default())

@@ -92,3 +92,53 @@ fn bad_options_are_clear_errors() {
     }
     assert!(!dir.join("truth.json").exists());
 }
+
+#[test]
+fn writes_clips_that_the_y4m_reader_reads() {
+    let dir = temp("simulate-clip");
+    let out = dir.to_str().unwrap();
+    let r = seamark(&[
+        "simulate",
+        "--seed",
+        "8",
+        "--count",
+        "2",
+        "--clip",
+        "3",
+        "--size",
+        "160x120",
+        "--samples",
+        "1",
+        "--kinds",
+        "flat",
+        out,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("truth.json")).unwrap()).unwrap();
+    assert_eq!(truth["clip_frames"], 3);
+    for clip in truth["images"].as_array().unwrap() {
+        let frames = clip["frames"].as_array().unwrap();
+        assert_eq!(frames.len(), 3);
+        // The first view is sampled with every marker in view.
+        assert!(!frames[0]["markers"].as_array().unwrap().is_empty());
+        let file = std::fs::File::open(dir.join(clip["file"].as_str().unwrap())).unwrap();
+        let mut reader = seamark::y4m::Y4mReader::new(std::io::BufReader::new(file)).unwrap();
+        assert_eq!(
+            reader.header().frame_rate.map(|r| (r.num, r.den)),
+            Some((30, 1))
+        );
+        let mut n = 0;
+        let mut previous: Option<Vec<u8>> = None;
+        while let Some(frame) = reader.read_frame().unwrap() {
+            let luma = frame.luma.into_raw();
+            assert_eq!(luma.len(), 160 * 120);
+            // The vehicle moves: no two frames are the same.
+            assert_ne!(previous.as_ref(), Some(&luma));
+            previous = Some(luma);
+            n += 1;
+        }
+        assert_eq!(n, 3);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

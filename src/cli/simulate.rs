@@ -18,7 +18,8 @@ use std::process::ExitCode;
 
 #[derive(ClapArgs, Debug)]
 #[command(after_help = "\
-Writes OUT_DIR/images/sim_NNNN.png (or .jpg where the scene is JPEG-compressed),
+Writes OUT_DIR/images/sim_NNNN.png (or .jpg where the scene is JPEG-compressed), or with
+--clip FRAMES OUT_DIR/clips/clip_NNNN.y4m (30 fps, 4:2:0, along a vehicle path),
 OUT_DIR/camera.yml (OpenCV FileStorage YAML, for `seamark detect --camera`) and
 OUT_DIR/truth.json: per image its file, days since deployment, water, light, sensor and
 compression parameters, and per marker the dictionary, id, kind (flat or 3d), enclosure
@@ -49,6 +50,11 @@ pub struct Args {
     /// Rays per pixel along each axis (2 = 4 rays per pixel; more is smoother and slower).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
     samples: u32,
+    /// Write COUNT y4m clips of this many frames each instead of still images: the vehicle
+    /// approaches each scene, swaying, with its light; the truth lists per frame the markers
+    /// wholly in view.
+    #[arg(long, value_name = "FRAMES", value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    clip: Option<u32>,
     /// Replace a set already in OUT_DIR (its truth.json and images).
     #[arg(long)]
     overwrite: bool,
@@ -94,6 +100,36 @@ fn encode(image: &image::RgbImage, jpeg_quality: Option<u8>) -> Result<Vec<u8>, 
     Ok(out)
 }
 
+/// Renders clip `index` and writes it as `clips/clip_NNNN.y4m`; returns its truth.
+fn write_clip(
+    sim: &Simulation,
+    index: u64,
+    frames: u32,
+    out: &std::path::Path,
+) -> Result<serde_json::Value, CliError> {
+    use seamark::y4m::{Ratio, Y4mHeader, Y4mWriter, rgb_to_420jpeg_chroma};
+    let clip = sim.clip(index, frames);
+    let dir = out.join("clips");
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::Message(format!("cannot create {}: {e}", dir.display())))?;
+    let name = format!("clip_{index:04}.y4m");
+    let (w, h) = (sim.options().width, sim.options().height);
+    let mut header = Y4mHeader::new(w, h);
+    header.frame_rate = Some(Ratio { num: 30, den: 1 });
+    header.x_tags.push("COLORRANGE=FULL".into());
+    let mut bytes = Vec::new();
+    let mut writer = Y4mWriter::new(&mut bytes, header)?;
+    for frame in &clip.frames {
+        let luma = seamark::preprocess::gray::rgb_to_gray(frame);
+        writer.write_frame(&luma, &rgb_to_420jpeg_chroma(frame))?;
+    }
+    drop(writer);
+    write_atomic_bytes(&dir.join(&name), &bytes)?;
+    let mut t = clip.truth;
+    t["file"] = json!(format!("clips/{name}"));
+    Ok(t)
+}
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let dictionary = PredefinedDictionary::from_name(&args.dict)?;
     let mut kinds: Vec<KindChoice> = Vec::new();
@@ -135,6 +171,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     let mut images = Vec::new();
     for index in 0..args.count {
+        if let Some(frames) = args.clip {
+            images.push(write_clip(&sim, index, frames, out)?);
+            progress.inc();
+            continue;
+        }
         let img = sim.image(index);
         let name = format!(
             "sim_{index:04}.{}",
@@ -163,6 +204,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         "kinds": kinds_names.iter().map(|k| match k { KindChoice::Flat => "flat", KindChoice::Binary3d => "3d" }).collect::<Vec<_>>(),
         "days": args.days,
         "samples": args.samples,
+        "clip_frames": args.clip,
         "camera": {
             "file": "camera.yml",
             "fx": cam.fx(), "fy": cam.fy(), "cx": cam.cx(), "cy": cam.cy(),
@@ -173,13 +215,23 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let text = serde_json::to_string_pretty(&truth)
         .map_err(|e| CliError::Message(format!("writing truth.json: {e}")))?;
     write_atomic_bytes(&truth_path, format!("{text}\n").as_bytes())?;
+    // Markers in the truth: per image, or per frame of each clip.
+    let count_markers = |v: &serde_json::Value| v["markers"].as_array().map_or(0, Vec::len);
     let markers: usize = truth["images"].as_array().map_or(0, |a| {
         a.iter()
-            .map(|i| i["markers"].as_array().map_or(0, Vec::len))
+            .map(|i| match i["frames"].as_array() {
+                Some(frames) => frames.iter().map(count_markers).sum(),
+                None => count_markers(i),
+            })
             .sum()
     });
+    let what = if args.clip.is_some() {
+        "clips"
+    } else {
+        "images"
+    };
     eprintln!(
-        "seamark: wrote {} images with {markers} markers to {}",
+        "seamark: wrote {} {what} with {markers} markers to {}",
         args.count,
         out.display()
     );

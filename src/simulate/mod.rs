@@ -22,5 +22,7 @@ pub mod sensor;
 
 pub use model::{Enclosure, EnclosureShape, MarkerKind, MarkerModel};
 pub use render::{PlacedMarker, Scene, Spotlight, Structure, Water, render_radiance};
-pub use scene::{KindChoice, SimulatedImage, Simulation, SimulationOptions, camera_file_yaml};
+pub use scene::{
+    KindChoice, SimulatedClip, SimulatedImage, Simulation, SimulationOptions, camera_file_yaml,
+};
 pub use sensor::Sensor;

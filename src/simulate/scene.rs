@@ -169,31 +169,19 @@ impl Simulation {
     /// "view_angle_deg", "fouling"}]}`.
     pub fn image(&self, index: u64) -> SimulatedImage {
         let mut rng = Rng::new(self.seed).fork(index + 1);
-        let (scene, truth, jpeg_quality) = self.sample_scene(&mut rng, index);
-        let radiance = render::render_radiance(&scene, self.options.samples);
-        let s = &truth["sensor"];
-        let sensor = Sensor {
-            blur_sigma: s["blur_sigma_px"].as_f64().unwrap_or(0.0),
-            snow_per_mpx: s["snow_per_mpx"].as_f64().unwrap_or(0.0),
-            exposure: s["exposure"].as_f64().unwrap_or(1.0),
-            noise_sigma: s["noise_sigma"].as_f64().unwrap_or(0.0),
-        };
-        let image = sensor::expose(
-            radiance,
-            scene.width,
-            scene.height,
-            &sensor,
-            &mut rng.fork(7),
-        );
+        let sampled = self.sample_scene(&mut rng, index);
+        let radiance = render::render_radiance(&sampled.scene, self.options.samples);
+        let (w, h) = (sampled.scene.width, sampled.scene.height);
+        let image = sensor::expose(radiance, w, h, &sensor_of(&sampled.truth), &mut rng.fork(7));
         SimulatedImage {
             image,
-            jpeg_quality,
-            truth,
-            scene,
+            jpeg_quality: sampled.jpeg_quality,
+            truth: sampled.truth,
+            scene: sampled.scene,
         }
     }
 
-    fn sample_scene(&self, rng: &mut Rng, index: u64) -> (Scene, Value, Option<u8>) {
+    fn sample_scene(&self, rng: &mut Rng, index: u64) -> Sampled {
         let o = &self.options;
         let (w, h) = (o.width as f64, o.height as f64);
         let dict = o.dictionary.get();
@@ -285,7 +273,7 @@ impl Simulation {
             // Markers.
             let mut ids: Vec<usize> = Vec::new();
             let mut placed: Vec<(MarkerModel, V3, f64)> = Vec::new(); // model, offset, roll
-            let mut meta: Vec<(KindChoice, Option<EnclosureShape>, bool)> = Vec::new();
+            let mut meta: Vec<MarkerMeta> = Vec::new();
             for k in 0..count {
                 let kind = o.kinds[rng.below(o.kinds.len() as u64) as usize];
                 let (model_kind, side, shape, relief) = match kind {
@@ -330,7 +318,12 @@ impl Simulation {
                     continue;
                 }
                 let mroll = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
-                meta.push((kind, shape, relief));
+                meta.push(MarkerMeta {
+                    id,
+                    kind,
+                    shape,
+                    relief,
+                });
                 placed.push((model, offset, mroll));
             }
             let standoff0 = placed[0].0.standoff();
@@ -379,7 +372,7 @@ impl Simulation {
                 spotlight,
                 up: arr(up),
             };
-            let Some(marker_truth) = self.marker_truth(&scene, &ids, &meta) else {
+            let Some(marker_truth) = self.marker_truth(&scene, &meta) else {
                 continue;
             };
             let truth = json!({
@@ -401,7 +394,12 @@ impl Simulation {
                 "compression": jpeg_quality.map_or(json!("png"), |q| json!({"jpeg_quality": q})),
                 "markers": marker_truth,
             });
-            return (scene, truth, jpeg_quality);
+            return Sampled {
+                scene,
+                truth,
+                jpeg_quality,
+                meta,
+            };
         }
         // Unreachable in practice (a face-on marker in the middle always fits); keep a scene
         // without markers rather than panic.
@@ -423,90 +421,195 @@ impl Simulation {
             spotlight: None,
             up: [0.0, -1.0, 0.0],
         };
-        let truth = json!({"index": index, "days": days, "markers": []});
-        (scene, truth, jpeg_quality)
+        let truth = json!({"index": index, "days": days, "sensor": sensor, "markers": []});
+        Sampled {
+            scene,
+            truth,
+            jpeg_quality,
+            meta: Vec::new(),
+        }
     }
 
     /// The truth of every marker, or `None` if one of them is not wholly and clearly in view.
-    fn marker_truth(
-        &self,
-        scene: &Scene,
-        ids: &[usize],
-        meta: &[(KindChoice, Option<EnclosureShape>, bool)],
-    ) -> Option<Vec<Value>> {
+    fn marker_truth(&self, scene: &Scene, meta: &[MarkerMeta]) -> Option<Vec<Value>> {
+        (0..scene.markers.len())
+            .map(|i| self.marker_truth_one(scene, i, &meta[i]))
+            .collect()
+    }
+
+    /// The truth of marker `i`, or `None` if it is not wholly and clearly in view: a corner
+    /// behind the camera or within 4 px of the border, its face turned more than ~70° away,
+    /// another marker in front of its corners or centre, or under 3 px per module.
+    fn marker_truth_one(&self, scene: &Scene, i: usize, meta: &MarkerMeta) -> Option<Value> {
         let (w, h) = (scene.width as f64, scene.height as f64);
-        let mut out = Vec::new();
-        for (i, m) in scene.markers.iter().enumerate() {
-            let cam: Vec<[f64; 3]> = m
-                .model
-                .corners()
-                .iter()
-                .map(|c| m.pose.transform(arr(*c)))
-                .collect();
-            if cam.iter().any(|p| p[2] < 0.2) {
-                return None;
-            }
-            let px: Vec<[f64; 2]> = cam
-                .iter()
-                .map(|p| self.camera.project_camera_point(*p))
-                .collect();
-            let margin = 4.0;
-            if px.iter().any(|p| {
-                p[0] < margin || p[1] < margin || p[0] > w - 1.0 - margin || p[1] > h - 1.0 - margin
-            }) {
-                return None;
-            }
-            // Facing the camera: the face's normal against the line of sight to its centre.
-            let r = m.pose.rotation;
-            let n = V3::new(r[0][2], r[1][2], r[2][2]);
-            let t = V3::new(m.pose.tvec[0], m.pose.tvec[1], m.pose.tvec[2]);
-            let cos_view = n.dot(&(-t).normalize());
-            if cos_view < 0.35 {
-                return None;
-            }
-            // Nothing else in front of its corners (just inside them) or its centre.
-            let centre = self.camera.project_camera_point(m.pose.tvec);
-            let mut probes = vec![centre];
-            probes.extend(px.iter().map(|p| {
-                [
-                    p[0] + (centre[0] - p[0]) * 0.03,
-                    p[1] + (centre[1] - p[1]) * 0.03,
-                ]
-            }));
-            if probes
-                .iter()
-                .any(|p| first_marker_at(scene, *p).map(|h| h.0) != Some(i))
-            {
-                return None;
-            }
-            // At least 3 px per module: smaller markers are not a fair question.
-            let side_px = (0..4)
-                .map(|k| {
-                    let (a, b) = (px[k], px[(k + 1) % 4]);
-                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-                })
-                .fold(f64::INFINITY, f64::min);
-            let cells = (scene_dict_cells(self.options.dictionary)) as f64;
-            if side_px < 3.0 * cells {
-                return None;
-            }
-            let (kind, shape, relief) = meta[i];
-            out.push(json!({
-                "dictionary": self.options.dictionary.name(),
-                "id": ids[i],
-                "kind": match kind { KindChoice::Flat => "flat", KindChoice::Binary3d => "3d" },
-                "shape": shape.map(|s| s.name()),
-                "relief": relief,
-                "side_m": round(m.model.side, 4),
-                "corners": px.iter().map(|p| [round(p[0], 3), round(p[1], 3)]).collect::<Vec<_>>(),
-                "range_m": round(m.pose.distance(), 4),
-                "view_angle_deg": round(cos_view.clamp(-1.0, 1.0).acos().to_degrees(), 2),
-                "rvec": m.pose.rvec.map(|v| round(v, 6)),
-                "tvec": m.pose.tvec.map(|v| round(v, 6)),
-                "fouling": round(m.fouling, 3),
-            }));
+        let m = &scene.markers[i];
+        let cam: Vec<[f64; 3]> = m
+            .model
+            .corners()
+            .iter()
+            .map(|c| m.pose.transform(arr(*c)))
+            .collect();
+        if cam.iter().any(|p| p[2] < 0.2) {
+            return None;
         }
-        Some(out)
+        let px: Vec<[f64; 2]> = cam
+            .iter()
+            .map(|p| self.camera.project_camera_point(*p))
+            .collect();
+        let margin = 4.0;
+        if px.iter().any(|p| {
+            p[0] < margin || p[1] < margin || p[0] > w - 1.0 - margin || p[1] > h - 1.0 - margin
+        }) {
+            return None;
+        }
+        // Facing the camera: the face's normal against the line of sight to its centre.
+        let r = m.pose.rotation;
+        let n = V3::new(r[0][2], r[1][2], r[2][2]);
+        let t = V3::new(m.pose.tvec[0], m.pose.tvec[1], m.pose.tvec[2]);
+        let cos_view = n.dot(&(-t).normalize());
+        if cos_view < 0.35 {
+            return None;
+        }
+        // Nothing else in front of its corners (just inside them) or its centre.
+        let centre = self.camera.project_camera_point(m.pose.tvec);
+        let mut probes = vec![centre];
+        probes.extend(px.iter().map(|p| {
+            [
+                p[0] + (centre[0] - p[0]) * 0.03,
+                p[1] + (centre[1] - p[1]) * 0.03,
+            ]
+        }));
+        if probes
+            .iter()
+            .any(|p| first_marker_at(scene, *p).map(|h| h.0) != Some(i))
+        {
+            return None;
+        }
+        // At least 3 px per module: smaller markers are not a fair question.
+        let side_px = (0..4)
+            .map(|k| {
+                let (a, b) = (px[k], px[(k + 1) % 4]);
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min);
+        if side_px < 3.0 * scene_dict_cells(self.options.dictionary) as f64 {
+            return None;
+        }
+        Some(json!({
+            "dictionary": self.options.dictionary.name(),
+            "id": meta.id,
+            "kind": match meta.kind { KindChoice::Flat => "flat", KindChoice::Binary3d => "3d" },
+            "shape": meta.shape.map(|s| s.name()),
+            "relief": meta.relief,
+            "side_m": round(m.model.side, 4),
+            "corners": px.iter().map(|p| [round(p[0], 3), round(p[1], 3)]).collect::<Vec<_>>(),
+            "range_m": round(m.pose.distance(), 4),
+            "view_angle_deg": round(cos_view.clamp(-1.0, 1.0).acos().to_degrees(), 2),
+            "rvec": m.pose.rvec.map(|v| round(v, 6)),
+            "tvec": m.pose.tvec.map(|v| round(v, 6)),
+            "fouling": round(m.fouling, 3),
+        }))
+    }
+
+    /// Clip `index` of the set: `frames` frames (at least 2) along a vehicle path that
+    /// approaches the scene of image `index` from its first view to about half the range,
+    /// swaying sideways and up and down while it keeps the scene in view; the light moves with
+    /// the vehicle. Per frame the truth lists the markers wholly in view (as for images).
+    pub fn clip(&self, index: u64, frames: u32) -> SimulatedClip {
+        let mut rng = Rng::new(self.seed).fork(index + 1);
+        let sampled = self.sample_scene(&mut rng, index);
+        let base = sampled.scene;
+        let sensor = sensor_of(&sampled.truth);
+        let target = base
+            .markers
+            .first()
+            .map_or(V3::new(0.0, 0.0, 3.0), |m| V3::from(m.pose.tvec));
+        let frames = frames.max(2);
+        let mut path = rng.fork(3);
+        let (ax, ay) = (path.uniform(0.05, 0.25), path.uniform(0.03, 0.15));
+        let (fx, fy) = (path.uniform(0.5, 1.5), path.uniform(0.5, 1.5));
+        let (px, py) = (path.uniform(0.0, 6.3), path.uniform(0.0, 6.3));
+        let approach = path.uniform(0.3, 0.6);
+        let mut out = Vec::new();
+        let mut truth_frames = Vec::new();
+        for f in 0..frames {
+            let s = f as f64 / (frames - 1) as f64;
+            let tau = std::f64::consts::TAU;
+            let sway = |a: f64, fr: f64, ph: f64| a * target.norm() * (tau * fr * s + ph).sin();
+            let centre =
+                target * (approach * s) + V3::x() * sway(ax, fx, px) + V3::y() * sway(ay, fy, py);
+            // Look at the target, keeping the first view's up (−y).
+            let fwd = (target - centre).normalize();
+            let right = V3::new(0.0, -1.0, 0.0).cross(&fwd).normalize() * -1.0;
+            let down = fwd.cross(&right);
+            let r_f = Matrix3::from_columns(&[right, down, fwd]); // camera f → camera 0
+            let to_f = |p: &Pose| {
+                let r0 = Matrix3::from_row_slice(&p.rotation.concat());
+                let r = r_f.transpose() * r0;
+                let t = r_f.transpose() * (V3::from(p.tvec) - centre);
+                Pose::from_rotation_tvec(rotation_matrix(&r), arr(t))
+            };
+            let mut scene = base.clone();
+            for m in &mut scene.markers {
+                m.pose = to_f(&m.pose);
+            }
+            scene.structure.pose = to_f(&base.structure.pose);
+            scene.up = arr(r_f.transpose() * V3::from(base.up));
+            let markers: Vec<Value> = (0..scene.markers.len())
+                .filter_map(|i| self.marker_truth_one(&scene, i, &sampled.meta[i]))
+                .collect();
+            let radiance = render::render_radiance(&scene, self.options.samples);
+            let image = sensor::expose(
+                radiance,
+                scene.width,
+                scene.height,
+                &sensor,
+                &mut rng.fork(100 + u64::from(f)),
+            );
+            out.push(image);
+            truth_frames.push(json!({"frame": f, "markers": markers}));
+        }
+        let mut truth = sampled.truth;
+        truth["markers"] = json!(null);
+        truth["compression"] = json!("y4m");
+        truth["frames"] = json!(truth_frames);
+        SimulatedClip { frames: out, truth }
+    }
+}
+
+/// A simulated clip: frames and truth (see [`Simulation::clip`]).
+#[derive(Debug, Clone)]
+pub struct SimulatedClip {
+    /// The frames as the camera records them.
+    pub frames: Vec<RgbImage>,
+    /// The scene's truth, with `frames: [{"frame", "markers": [...]}]`.
+    pub truth: Value,
+}
+
+/// Identity of a sampled marker, for its truth record.
+#[derive(Debug, Clone, Copy)]
+struct MarkerMeta {
+    id: usize,
+    kind: KindChoice,
+    shape: Option<EnclosureShape>,
+    relief: bool,
+}
+
+/// A sampled scene with its truth and how it is to be compressed.
+struct Sampled {
+    scene: Scene,
+    truth: Value,
+    jpeg_quality: Option<u8>,
+    meta: Vec<MarkerMeta>,
+}
+
+fn sensor_of(truth: &Value) -> Sensor {
+    let s = &truth["sensor"];
+    Sensor {
+        blur_sigma: s["blur_sigma_px"].as_f64().unwrap_or(0.0),
+        snow_per_mpx: s["snow_per_mpx"].as_f64().unwrap_or(0.0),
+        exposure: s["exposure"].as_f64().unwrap_or(1.0),
+        noise_sigma: s["noise_sigma"].as_f64().unwrap_or(0.0),
     }
 }
 

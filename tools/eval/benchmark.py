@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Every detection method on a simulated underwater benchmark: renders a seeded set with
+`seamark simulate` (ground truth included), runs `seamark detect` with each method, matches the
+detections with the truth and prints the table: recall overall, per range, per fouling level and
+per marker kind, false positives, mean corner error of the markers found, milliseconds per frame.
+
+Matching (issue 12): same dictionary and id, mean corner distance <= 4 px under the best of the
+four cyclic corner correspondences; every other detection is a false positive. "union" is a
+marker found by any of OpenCV's methods (the rows above it), with all their false positives.
+
+Python standard library only; no OpenCV. A benchmark is its seed and options: nothing is stored.
+
+Usage: python3 tools/eval/benchmark.py [--seed 1000] [--count 60] [--size 1280x720]
+           [--kinds flat,3d] [--dict 4x4_50] [--out DIR] [--seamark target/release/seamark]
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+# (row name, detect flags): the paper's methods, OpenCV's defaults, with and without inverted
+# detection.
+METHODS = [
+    ("none", ["--method", "none"]),
+    ("none --inverted", ["--method", "none", "--inverted"]),
+    ("clahe", ["--method", "clahe"]),
+    ("clahe --inverted", ["--method", "clahe", "--inverted"]),
+    ("normalize", ["--method", "normalize"]),
+    ("normalize --inverted", ["--method", "normalize", "--inverted"]),
+    ("iterative first", ["--method", "iterative", "--select", "first"]),
+    ("iterative first --inverted", ["--method", "iterative", "--select", "first", "--inverted"]),
+    ("iterative middle", ["--method", "iterative", "--select", "middle"]),
+    ("iterative middle --inverted", ["--method", "iterative", "--select", "middle", "--inverted"]),
+]
+RANGE_BINS = [(0.0, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 6.0)]
+FOULING_BINS = [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)]
+MATCH_PX = 4.0
+
+
+def corner_error(found, truth):
+    """Mean corner distance under the best cyclic correspondence."""
+    return min(sum(math.dist(found[i], truth[(i + s) % 4]) for i in range(4)) / 4 for s in range(4))
+
+
+def simulate(args, sim_dir):
+    truth_path = os.path.join(sim_dir, "truth.json")
+    want = {"seed": args.seed, "count": args.count, "size": args.size, "kinds": args.kinds, "dict": args.dict}
+    stamp = os.path.join(sim_dir, "benchmark.json")
+    if os.path.exists(truth_path) and os.path.exists(stamp):
+        with open(stamp) as f:
+            if json.load(f) == want:
+                print(f"benchmark: reusing {sim_dir}", file=sys.stderr)
+                return
+    cmd = [args.seamark, "simulate", "--seed", str(args.seed), "--count", str(args.count), "--size", args.size,
+           "--kinds", args.kinds, "--dict", args.dict, "--overwrite", "--quiet", sim_dir]
+    print("benchmark: " + " ".join(cmd), file=sys.stderr)
+    subprocess.run(cmd, check=True)
+    with open(stamp, "w") as f:
+        json.dump(want, f)
+
+
+def detect(args, flags, images_dir):
+    cmd = [args.seamark, "detect", "--dict", args.dict, "--jobs", "1", "--quiet", *flags, images_dir]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    records = {}
+    for line in out.splitlines():
+        r = json.loads(line)
+        if "path" in r and "markers" in r:
+            records[os.path.basename(r["path"])] = r
+    return records
+
+
+def evaluate(truth, records):
+    """Per truth marker: (marker truth, corner error or None); false positives; ms per frame."""
+    found, false_pos, ms = [], 0, []
+    for im in truth["images"]:
+        rec = records.get(os.path.basename(im["file"]))
+        dets = list(rec["markers"]) if rec else []
+        if rec:
+            ms.append(rec.get("elapsed_ms", 0.0))
+        used = set()
+        for m in im["markers"]:
+            best = None
+            for k, d in enumerate(dets):
+                if k in used or d["id"] != m["id"]:
+                    continue
+                e = corner_error(d["corners"], m["corners"])
+                if e <= MATCH_PX and (best is None or e < best[1]):
+                    best = (k, e)
+            if best:
+                used.add(best[0])
+            found.append((m, best[1] if best else None))
+        false_pos += len(dets) - len(used)
+    return found, false_pos, ms
+
+
+def pct(part, whole):
+    return f"{100.0 * part / whole:.0f} %" if whole else "–"
+
+
+def row(name, found, false_pos, ms):
+    n = len(found)
+    hits = [e for _, e in found if e is not None]
+    cells = [name, pct(len(hits), n)]
+    for lo, hi in RANGE_BINS:
+        sel = [e for m, e in found if lo <= m["range_m"] < hi]
+        cells.append(pct(sum(e is not None for e in sel), len(sel)))
+    for lo, hi in FOULING_BINS:
+        sel = [e for m, e in found if lo <= m["fouling"] < hi]
+        cells.append(pct(sum(e is not None for e in sel), len(sel)))
+    for kind in ("flat", "3d"):
+        sel = [e for m, e in found if m["kind"] == kind]
+        cells.append(pct(sum(e is not None for e in sel), len(sel)))
+    cells.append(str(false_pos))
+    cells.append(f"{sum(hits) / len(hits):.2f}" if hits else "–")
+    cells.append(f"{sorted(ms)[len(ms) // 2]:.0f}" if ms else "–")
+    return "| " + " | ".join(cells) + " |"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=1000)
+    ap.add_argument("--count", type=int, default=60)
+    ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--kinds", default="flat,3d")
+    ap.add_argument("--dict", default="4x4_50")
+    ap.add_argument("--out", default=os.path.join(ROOT, "target", "benchmark"))
+    ap.add_argument("--seamark", default=os.path.join(ROOT, "target", "release", "seamark"))
+    args = ap.parse_args()
+    if not os.path.exists(args.seamark):
+        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
+    sim_dir = os.path.join(args.out, f"seed{args.seed}")
+    simulate(args, sim_dir)
+    with open(os.path.join(sim_dir, "truth.json")) as f:
+        truth = json.load(f)
+    n = sum(len(im["markers"]) for im in truth["images"])
+    images_dir = os.path.join(sim_dir, "images")
+    head = (["method", "recall"] + [f"{lo:g}–{hi:g} m" for lo, hi in RANGE_BINS]
+            + [f"fouling {lo:g}–{min(hi, 1):g}" for lo, hi in FOULING_BINS]
+            + ["flat", "3D", "false pos.", "corner err. (px)", "ms / frame"])
+    lines = [f"Benchmark: `seamark simulate --seed {args.seed} --count {args.count} --size {args.size} "
+             f"--kinds {args.kinds} --dict {args.dict}`: {n} markers in {args.count} images.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    union_found = None
+    union_fp = 0
+    for name, flags in METHODS:
+        found, fp, ms = evaluate(truth, detect(args, flags, images_dir))
+        print(f"benchmark: {name}: {sum(e is not None for _, e in found)}/{n}", file=sys.stderr)
+        lines.append(row(name, found, fp, ms))
+        union_fp += fp
+        if union_found is None:
+            union_found = found
+        else:
+            union_found = [(m, a if a is not None else b) for (m, a), (_, b) in zip(union_found, found)]
+    lines.append(row("union of the above", union_found, union_fp, []))
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(args.out, f"table_seed{args.seed}.md"), "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
