@@ -1,7 +1,8 @@
 //! The simulator's random numbers: SplitMix64 (Steele, Lea and Flood, "Fast splittable
 //! pseudorandom number generators", OOPSLA 2014), the same generator as the test corpus's random
-//! images. Every scene is a pure function of its seed: the same seed gives the same bytes on every
-//! target, since only integer arithmetic and IEEE-exact conversions make the numbers.
+//! images. The uniform draws are integer arithmetic and exact conversions, the same on every
+//! target; what is computed from them with `exp`, `ln`, `cos` or `powf` uses the platform's maths
+//! library, so a scene is a pure function of its seed for a given build.
 
 /// A SplitMix64 stream.
 #[derive(Debug, Clone)]

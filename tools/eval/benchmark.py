@@ -6,7 +6,10 @@ per marker kind, false positives, mean corner error of the markers found, millis
 
 Matching (issue 12): same dictionary and id, mean corner distance <= 4 px under the best of the
 four cyclic corner correspondences; every other detection is a false positive. "union" is a
-marker found by any of OpenCV's methods (the rows above it), with all their false positives.
+marker found by any of OpenCV's methods (the rows above it), with all their false positives
+(counted per method, so one false marker found by several methods counts several times).
+False positives are split into wrong ids (no such marker in the image) and misplaced ones (the
+right id, corners further than 4 px: e.g. OpenCV's inverted mode keeping the smaller outline).
 
 Python standard library only; no OpenCV. A benchmark is its seed and options: nothing is stored.
 
@@ -76,8 +79,9 @@ def detect(args, flags, images_dir):
 
 
 def evaluate(truth, records):
-    """Per truth marker: (marker truth, corner error or None); false positives; ms per frame."""
-    found, false_pos, ms = [], 0, []
+    """Per truth marker: (marker truth, corner error or None); false positives as (wrong ids,
+    right id but more than MATCH_PX away); ms per frame."""
+    found, wrong_id, misplaced, ms = [], 0, 0, []
     for im in truth["images"]:
         rec = records.get(os.path.basename(im["file"]))
         dets = list(rec["markers"]) if rec else []
@@ -95,8 +99,14 @@ def evaluate(truth, records):
             if best:
                 used.add(best[0])
             found.append((m, best[1] if best else None))
-        false_pos += len(dets) - len(used)
-    return found, false_pos, ms
+        ids = {m["id"] for m in im["markers"]}
+        for k, d in enumerate(dets):
+            if k not in used:
+                if d["id"] in ids:
+                    misplaced += 1
+                else:
+                    wrong_id += 1
+    return found, (wrong_id, misplaced), ms
 
 
 def pct(part, whole):
@@ -116,7 +126,7 @@ def row(name, found, false_pos, ms):
     for kind in ("flat", "3d"):
         sel = [e for m, e in found if m["kind"] == kind]
         cells.append(pct(sum(e is not None for e in sel), len(sel)))
-    cells.append(str(false_pos))
+    cells.append(f"{false_pos[0]} / {false_pos[1]}")
     cells.append(f"{sum(hits) / len(hits):.2f}" if hits else "–")
     cells.append(f"{sorted(ms)[len(ms) // 2]:.0f}" if ms else "–")
     return "| " + " | ".join(cells) + " |"
@@ -142,17 +152,17 @@ def main():
     images_dir = os.path.join(sim_dir, "images")
     head = (["method", "recall"] + [f"{lo:g}–{hi:g} m" for lo, hi in RANGE_BINS]
             + [f"fouling {lo:g}–{min(hi, 1):g}" for lo, hi in FOULING_BINS]
-            + ["flat", "3D", "false pos.", "corner err. (px)", "ms / frame"])
+            + ["flat", "3D", "false pos. (wrong id / misplaced)", "corner err. (px)", "ms / frame"])
     lines = [f"Benchmark: `seamark simulate --seed {args.seed} --count {args.count} --size {args.size} "
              f"--kinds {args.kinds} --dict {args.dict}`: {n} markers in {args.count} images.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     union_found = None
-    union_fp = 0
+    union_fp = [0, 0]
     for name, flags in METHODS:
         found, fp, ms = evaluate(truth, detect(args, flags, images_dir))
         print(f"benchmark: {name}: {sum(e is not None for _, e in found)}/{n}", file=sys.stderr)
         lines.append(row(name, found, fp, ms))
-        union_fp += fp
+        union_fp = [union_fp[0] + fp[0], union_fp[1] + fp[1]]
         if union_found is None:
             union_found = found
         else:
