@@ -157,13 +157,13 @@ impl MarkerModel {
         ]
     }
 
-    /// Half the side of the square the marker and its quiet zone or enclosure occupy on the
+    /// The radius of the circle the marker and its quiet zone or enclosure occupy on the
     /// structure, for placing markers apart.
     pub fn footprint_radius(&self) -> f64 {
         let cell = self.side / self.cells as f64;
         match self.kind {
             MarkerKind::Flat => (self.side / 2.0 + cell) * std::f64::consts::SQRT_2,
-            MarkerKind::Binary3d(e) => outer_radius(e, self.side / 2.0) * std::f64::consts::SQRT_2,
+            MarkerKind::Binary3d(e) => outer_circumradius(e, self.side / 2.0),
         }
     }
 
@@ -302,12 +302,13 @@ fn inner_radius(e: &Enclosure, h: f64) -> f64 {
     }
 }
 
-/// The outside's half-width / radius / circumradius, for the footprint.
-fn outer_radius(e: Enclosure, h: f64) -> f64 {
+/// The radius of the circle around the enclosure's outside, for the footprint.
+fn outer_circumradius(e: Enclosure, h: f64) -> f64 {
     let r = inner_radius(&e, h) + e.wall;
     match e.shape {
+        EnclosureShape::Square => r * std::f64::consts::SQRT_2,
+        EnclosureShape::Circle => r,
         EnclosureShape::Hexagon => r * 2.0 / 3f64.sqrt(),
-        _ => r,
     }
 }
 
@@ -510,32 +511,34 @@ mod tests {
 
     #[test]
     fn shapes_hold_the_plate_with_its_clearance() {
+        let h = 0.2;
         for shape in EnclosureShape::ALL {
             let e = Enclosure {
                 shape,
                 ..Enclosure::default()
             };
-            let r = inner_radius(&e, 0.2);
-            // The plate's corners are inside, at least `clearance` from the outline.
+            let r = inner_radius(&e, h);
+            // Everything within the clearance of the plate's corners is inside the outline.
             for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
-                assert!(inside(shape, r, 0.2 * sx, 0.2 * sy), "{shape:?}");
-                assert!(
-                    !inside(shape, r, (0.2 + 0.0101) * sx, 0.2 * sy)
-                        || !inside(shape, r, 0.2 * sx, (0.2 + 0.0101) * sy)
-                        || shape != EnclosureShape::Square,
-                    "{shape:?}"
-                );
+                for k in 0..32 {
+                    let a = k as f64 * std::f64::consts::TAU / 32.0;
+                    let d = e.clearance * 0.999;
+                    let (x, y) = (h * sx + d * a.cos(), h * sy + d * a.sin());
+                    assert!(inside(shape, r, x, y), "{shape:?} at ({x}, {y})");
+                }
             }
-            let m = MarkerModel::new(&[1, 0, 0, 1], 2, 1, 0.4, MarkerKind::Binary3d(e));
-            let h = m
+            let m = MarkerModel::new(&[1, 0, 0, 1], 2, 1, 2.0 * h, MarkerKind::Binary3d(e));
+            let hit = m
                 .intersect(V3::new(0.0, 0.0, 1.0), -V3::z(), 0.0, 10.0)
                 .unwrap();
             assert_eq!(
-                h.surface,
+                hit.surface,
                 Surface::Interior,
                 "{shape:?}: the centre cell is a hole"
             );
         }
+        // And no more than that for the square: just beyond the clearance is the wall.
+        assert!(!inside(EnclosureShape::Square, h + 0.01, h + 0.0101, 0.0));
     }
 
     #[test]

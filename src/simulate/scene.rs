@@ -249,7 +249,8 @@ impl Simulation {
             let q = pixel_ray(&self.camera, aim);
             let view = V3::new(q[0], q[1], 1.0).normalize();
             let centre = view * range;
-            // The structure's normal: back towards the camera, tilted up to ~65°.
+            // The structure's normal: back towards the camera, tilted by up to 65°, smaller tilts
+            // more often (the lesser of two uniform draws).
             let tilt = rng
                 .uniform(0.0, 65f64.to_radians())
                 .min(rng.uniform(0.0, 1.2));

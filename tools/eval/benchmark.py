@@ -18,6 +18,7 @@ Usage: python3 tools/eval/benchmark.py [--seed 1000] [--count 60] [--size 1280x7
 """
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -52,7 +53,11 @@ def corner_error(found, truth):
 
 def simulate(args, sim_dir):
     truth_path = os.path.join(sim_dir, "truth.json")
-    want = {"seed": args.seed, "count": args.count, "size": args.size, "kinds": args.kinds, "dict": args.dict}
+    # A set rendered by another build of seamark is rendered again (the renderer may have changed).
+    with open(args.seamark, "rb") as f:
+        build = hashlib.sha256(f.read()).hexdigest()
+    want = {"seed": args.seed, "count": args.count, "size": args.size, "kinds": args.kinds, "dict": args.dict,
+            "seamark_sha256": build}
     stamp = os.path.join(sim_dir, "benchmark.json")
     if os.path.exists(truth_path) and os.path.exists(stamp):
         with open(stamp) as f:
