@@ -73,7 +73,7 @@ run_setting() {
     cat "$scratch/$name.log" >&2
     return 1
   fi
-  grep '^oracle: OpenCV' "$scratch/$name.log" | sed "s/^/[$name] /" || true
+  grep -E '^oracle: (OpenCV|WARNING)' "$scratch/$name.log" | sed "s/^/[$name] /" || true
   # What made the regenerated files (recorded, not compared).
   "$oracle_python" -c 'import json, sys; b = json.load(open(sys.argv[1]))["build"]
 print("[%s] build: %s; OpenBLAS %s" % (sys.argv[2], b.get("ipp"), b.get("openblas_core")))' \
