@@ -278,9 +278,10 @@ THREADED_MISMATCHES = []
 def check_tru(binary, contours):
     """findTRUContours (the detector's path) gives findContours' contours of nonzero area: asserted
     single-threaded, which is how every golden is made. With 4 threads it is compared too, but a
-    difference is reported, not fatal: once in several dozen regenerations (under check.sh's
-    sse3 setting, with another regeneration running beside it) OpenCV's threaded blob detector
-    returned a different list, which the single-threaded goldens do not depend on."""
+    difference is reported, not fatal: in one of 21 regenerations of this stage (6 of them under
+    check.sh's sse3 setting, that one among them, with another regeneration running beside it)
+    OpenCV's threaded blob detector returned a different list; the single-threaded goldens do
+    not depend on it."""
     nonzero = [c for c in contours if cv2.moments(c.reshape(-1, 1, 2))["m00"] != 0]
     for threads in (1, 4):
         cv2.setNumThreads(threads)
