@@ -16,6 +16,7 @@ use crate::params::{CornerRefineMethod, DetectorParameters};
 use crate::preprocess::{self, AdaptiveThresholdParams};
 use crate::pyramid;
 use crate::refine::{self, SubpixParams};
+use crate::underwater::{self, UnderwaterParams, View, ViewMarker};
 use crate::{Dictionary, Error};
 use image::GrayImage;
 use std::sync::{Mutex, PoisonError};
@@ -96,6 +97,7 @@ pub struct Detector {
     params: DetectorParameters,
     method: Method,
     select: Select,
+    underwater: UnderwaterParams,
     scratch: Pool<Scratch>,
     images: Pool<Vec<u8>>,
 }
@@ -110,6 +112,7 @@ impl Detector {
             params,
             method: Method::None,
             select: Select::First,
+            underwater: UnderwaterParams::default(),
             scratch: Pool::default(),
             images: Pool::default(),
         })
@@ -120,6 +123,12 @@ impl Detector {
     pub fn with_method(mut self, method: Method, select: Select) -> Self {
         self.method = method;
         self.select = select;
+        self
+    }
+
+    /// The same detector with other settings for [`Method::Underwater`].
+    pub fn with_underwater_params(mut self, params: UnderwaterParams) -> Self {
+        self.underwater = params;
         self
     }
 
@@ -149,7 +158,116 @@ impl Detector {
             }
             Method::Normalize => self.detect_markers(&preprocess::method_normalize(gray)),
             Method::Iterative => Ok(self.detect_iterative(gray)?.detection),
+            Method::Underwater => Ok(self.detect_underwater(gray)?.detection),
         }
+    }
+
+    /// The `underwater` method ([`crate::underwater`]): the candidate search and decoding of
+    /// [`detect_markers`](Self::detect_markers) on every view of [`UnderwaterParams::views`] in
+    /// both polarities (OpenCV's inverted mode is not used: each polarity keeps its own outer
+    /// outline), then fusion, votes and verification on `gray`.
+    ///
+    /// Corners: with `CORNER_REFINE_SUBPIX` the fused corners are refined by cornerSubPix on
+    /// `gray` (the views are searched without refinement); otherwise each view refines as the
+    /// parameters say and the fused corners are their median.
+    pub fn detect_underwater(&self, gray: &GrayImage) -> Result<UnderwaterResult, Error> {
+        if gray.width() == 0 || gray.height() == 0 {
+            return Err(Error::InvalidArgument("the image is empty".into()));
+        }
+        let uw = &self.underwater;
+        let mut p = self.params.clone();
+        p.detect_inverted_marker = false;
+        let subpix = p.corner_refinement_method == CornerRefineMethod::Subpix;
+        if subpix {
+            p.corner_refinement_method = CornerRefineMethod::None;
+        }
+        let mut pt = p.clone();
+        if let Some(w) = uw.threshold_window {
+            pt.adaptive_thresh_win_size_min = w;
+            pt.adaptive_thresh_win_size_max = w;
+        }
+        let mut histogram = [0usize; 256];
+        for &v in gray.as_raw() {
+            histogram[usize::from(v)] += 1;
+        }
+        let below = |t: u8| histogram[..=usize::from(t)].iter().sum::<usize>();
+        let total = gray.as_raw().len();
+        let extent = Extent::of(gray);
+        // (view, light_border) pairs; thresholds that give the binary image of an earlier one
+        // are left out (same detections, one vote).
+        let mut jobs: Vec<(usize, bool)> = Vec::new();
+        let mut seen_below: Vec<usize> = Vec::new();
+        for (k, v) in uw.views.iter().enumerate() {
+            if let View::Threshold(t) = *v {
+                let n = below(t);
+                if n == 0 || n == total || seen_below.contains(&n) {
+                    continue;
+                }
+                seen_below.push(n);
+            }
+            jobs.push((k, false));
+            jobs.push((k, true));
+        }
+        let clahe = if uw.views.contains(&View::Clahe) {
+            let c = preprocess::clahe(gray, &preprocess::ClaheParams::default())?;
+            Some(preprocess::box_blur(
+                &c,
+                &preprocess::BlurParams::default(),
+            )?)
+        } else {
+            None
+        };
+        let per_view = par_map(jobs, |(k, light)| -> Result<Vec<ViewMarker>, Error> {
+            let detection = match uw.views[k] {
+                View::Gray | View::Clahe => {
+                    let base = if uw.views[k] == View::Gray {
+                        gray
+                    } else {
+                        clahe.as_ref().unwrap_or(gray)
+                    };
+                    if light {
+                        self.detect_markers_in(&preprocess::invert(base), None, &p)?
+                    } else {
+                        self.detect_markers_in(base, None, &p)?
+                    }
+                }
+                // The inverse threshold makes light-bordered markers dark-bordered.
+                View::Threshold(t) => {
+                    self.detect_at_threshold(gray, t, false, &extent, !light, &pt)?
+                }
+            };
+            Ok(detection
+                .markers
+                .into_iter()
+                .map(|marker| ViewMarker {
+                    view: k,
+                    light_border: light,
+                    marker,
+                })
+                .collect())
+        });
+        let mut detections = Vec::new();
+        for v in per_view {
+            detections.extend(v?);
+        }
+        let places = underwater::fuse::fuse(&detections, &uw.fuse);
+        let mut accepted = underwater::accept(gray, &self.dictionary, places, uw);
+        if subpix {
+            let sp = subpix_params(&self.params);
+            let n = self.dictionary.marker_size() as i32;
+            for a in &mut accepted {
+                refine::refine_marker_subpix(gray, &mut a.place.corners, n, &sp)?;
+            }
+        }
+        Ok(UnderwaterResult {
+            detection: Detection {
+                markers: underwater::markers(&accepted),
+                rejected: Vec::new(),
+                threshold: None,
+            },
+            detections,
+            accepted,
+        })
     }
 
     /// The iterative method with every threshold's result: for t = 0, 5, …, 255, inverse binary
@@ -181,7 +299,7 @@ impl Detector {
         let results = par_map(first_of_class.clone(), |i| {
             let t = thresholds[i];
             let n = below(t);
-            self.detect_at_threshold(gray, t, n == 0 || n == total, &extent)
+            self.detect_at_threshold(gray, t, n == 0 || n == total, &extent, false, &self.params)
         });
         let results: Vec<Detection> = results.into_iter().collect::<Result<_, _>>()?;
         let runs: Vec<Detection> = class_of.iter().map(|&c| results[c].clone()).collect();
@@ -208,48 +326,50 @@ impl Detector {
     ///
     /// Only the part of the image where the thresholded image is not constant is searched for
     /// candidates (see [`Extent::search_window`]); the result is the same.
+    ///
+    /// With `complement`, the image searched is `255 −` that image (`blur(threshold(gray, t,
+    /// BINARY))`: the box blur's rounding is symmetric, since a sum of nine values never ends in
+    /// a half), the other polarity; the same reasoning holds for it.
     fn detect_at_threshold(
         &self,
         gray: &GrayImage,
         t: u8,
         binary_constant: bool,
         extent: &Extent,
+        complement: bool,
+        params: &DetectorParameters,
     ) -> Result<Detection, Error> {
         let empty_if_constant =
-            self.params.adaptive_thresh_constant >= 1.0 && !self.params.use_aruco3_detection;
+            params.adaptive_thresh_constant >= 1.0 && !params.use_aruco3_detection;
         if binary_constant && empty_if_constant {
             return Ok(Detection::default());
         }
         let mut bytes = self.images.take();
         preprocess::inverse_threshold_blur_into(gray, t, &mut bytes);
+        if complement {
+            for v in &mut bytes {
+                *v = 255 - *v;
+            }
+        }
         let blurred = preprocess::image_from_vec(gray.width(), gray.height(), bytes);
         let result = if empty_if_constant && is_constant(&blurred) {
             Ok(Detection::default())
         } else {
             let window = if empty_if_constant {
-                extent.search_window(t, self.largest_window())
+                extent.search_window(t, largest_window(params))
             } else {
                 None
             };
-            self.detect_markers_in(&blurred, window)
+            self.detect_markers_in(&blurred, window, params)
         };
         let bytes = blurred.into_raw();
         self.images.put(bytes);
         result
     }
 
-    /// The largest (odd) adaptive-threshold window the parameters give.
-    fn largest_window(&self) -> u32 {
-        let p = &self.params;
-        let steps = (p.adaptive_thresh_win_size_max - p.adaptive_thresh_win_size_min)
-            / p.adaptive_thresh_win_size_step;
-        let win = p.adaptive_thresh_win_size_min + steps * p.adaptive_thresh_win_size_step;
-        (win | 1).max(1) as u32
-    }
-
     /// `ArucoDetector::detectMarkers` on `gray` as it is (no pre-processing method).
     pub fn detect_markers(&self, gray: &GrayImage) -> Result<Detection, Error> {
-        self.detect_markers_in(gray, None)
+        self.detect_markers_in(gray, None, &self.params)
     }
 
     /// [`detect_markers`](Self::detect_markers), with the candidate search (adaptive threshold
@@ -261,11 +381,12 @@ impl Detector {
         &self,
         gray: &GrayImage,
         window: Option<Rect>,
+        params: &DetectorParameters,
     ) -> Result<Detection, Error> {
         if gray.width() == 0 || gray.height() == 0 {
             return Err(Error::InvalidArgument("the image is empty".into()));
         }
-        let mut p = self.params.clone();
+        let mut p = params.clone();
         // detectMarkers' own adjustments of its parameters.
         if !p.use_aruco3_detection {
             p.min_marker_length_ratio_original_img = 0.0;
@@ -438,13 +559,7 @@ impl Detector {
         // Corner refinement.
         match p.corner_refinement_method {
             CornerRefineMethod::Subpix => {
-                let sp = SubpixParams {
-                    corner_refinement_win_size: p.corner_refinement_win_size,
-                    relative_corner_refinment_win_size: p.relative_corner_refinment_win_size,
-                    corner_refinement_max_iterations: p.corner_refinement_max_iterations,
-                    corner_refinement_min_accuracy: p.corner_refinement_min_accuracy,
-                    marker_border_bits: p.marker_border_bits,
-                };
+                let sp = subpix_params(&p);
                 let refined = par_map(
                     markers.iter().map(|m| m.1).collect(),
                     |mut c| -> Result<_, Error> {
@@ -488,6 +603,36 @@ impl Detector {
             threshold: None,
         })
     }
+}
+
+/// The cornerSubPix settings of `p`.
+fn subpix_params(p: &DetectorParameters) -> SubpixParams {
+    SubpixParams {
+        corner_refinement_win_size: p.corner_refinement_win_size,
+        relative_corner_refinment_win_size: p.relative_corner_refinment_win_size,
+        corner_refinement_max_iterations: p.corner_refinement_max_iterations,
+        corner_refinement_min_accuracy: p.corner_refinement_min_accuracy,
+        marker_border_bits: p.marker_border_bits,
+    }
+}
+
+/// The `underwater` method's result with what led to it.
+#[derive(Debug, Clone)]
+pub struct UnderwaterResult {
+    /// The accepted markers (`rejected` is empty, `threshold` `None`).
+    pub detection: Detection,
+    /// Every marker every view decoded.
+    pub detections: Vec<ViewMarker>,
+    /// The accepted places with their votes and evidence.
+    pub accepted: Vec<underwater::Accepted>,
+}
+
+/// The largest (odd) adaptive-threshold window the parameters give.
+fn largest_window(p: &DetectorParameters) -> u32 {
+    let steps = (p.adaptive_thresh_win_size_max - p.adaptive_thresh_win_size_min)
+        / p.adaptive_thresh_win_size_step;
+    let win = p.adaptive_thresh_win_size_min + steps * p.adaptive_thresh_win_size_step;
+    (win | 1).max(1) as u32
 }
 
 /// The iterative method's per-threshold results.

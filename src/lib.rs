@@ -45,11 +45,12 @@ pub mod pyramid;
 pub mod refine;
 mod simd;
 pub mod simulate;
+pub mod underwater;
 pub mod warp;
 pub mod y4m;
 
 pub use detection::{Detection, Marker};
-pub use detector::{Detector, IterativeResult};
+pub use detector::{Detector, IterativeResult, UnderwaterResult};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
 pub use geometry::{Point, Point2f};

@@ -16,16 +16,21 @@ pub enum Method {
     /// For t = 0, 5, …, 255: inverse binary threshold at t, 3×3 box blur, detect; keep the t
     /// with the most markers (chosen by [`Select`]).
     Iterative,
+    /// seamark's method for turbid, fouled frames ([`crate::underwater`]): the candidate search
+    /// on the gray image, its CLAHE and global thresholds, in both polarities; detections fused
+    /// by place with id votes and verified on the gray image.
+    Underwater,
 }
 
 impl Method {
-    /// The CLI / JSON name: `none`, `clahe`, `normalize`, `iterative`.
+    /// The CLI / JSON name: `none`, `clahe`, `normalize`, `iterative`, `underwater`.
     pub fn name(self) -> &'static str {
         match self {
             Method::None => "none",
             Method::Clahe => "clahe",
             Method::Normalize => "normalize",
             Method::Iterative => "iterative",
+            Method::Underwater => "underwater",
         }
     }
 
@@ -36,8 +41,9 @@ impl Method {
             "clahe" => Ok(Method::Clahe),
             "normalize" | "normalise" => Ok(Method::Normalize),
             "iterative" => Ok(Method::Iterative),
+            "underwater" => Ok(Method::Underwater),
             _ => Err(Error::InvalidArgument(format!(
-                "unknown method `{s}`: expected none, clahe, normalize or iterative"
+                "unknown method `{s}`: expected none, clahe, normalize, iterative or underwater"
             ))),
         }
     }
@@ -145,6 +151,7 @@ mod tests {
             Method::Clahe,
             Method::Normalize,
             Method::Iterative,
+            Method::Underwater,
         ] {
             assert_eq!(Method::parse(m.name()).unwrap(), m);
         }

@@ -672,3 +672,59 @@ fn poses_with_a_camera_file_and_from_exif() {
     assert!(r[0]["markers"][0]["pose"]["tvec"].is_array());
     assert!(r[1].to_string().contains("pose skipped"), "{}", r[1]);
 }
+
+#[test]
+fn underwater_method_on_the_samples_matches_their_truth() {
+    let out = seamark(&[
+        "detect",
+        "--method",
+        "underwater",
+        "--dict",
+        "4x4_50",
+        "samples/",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let truth: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::root().join("samples/truth.json")).unwrap(),
+    )
+    .unwrap();
+    let recs = records(&out);
+    let mut matched = 0;
+    let mut total = 0;
+    for r in recs.iter().filter(|r| r.get("markers").is_some()) {
+        assert_eq!(r["method"], "underwater");
+        assert!(r["threshold"].is_null());
+        let name = r["path"].as_str().unwrap().trim_start_matches("samples/");
+        let entry = &truth["images"][name];
+        // Stills: a list of markers; clips: one list per frame.
+        let want = match r.get("frame").and_then(Value::as_u64) {
+            Some(f) => &entry[f as usize],
+            None => entry,
+        };
+        let want = want
+            .as_array()
+            .unwrap_or_else(|| panic!("no truth for {name}"));
+        total += want.len();
+        for m in r["markers"].as_array().unwrap() {
+            let c: Vec<[f64; 2]> = serde_json::from_value(m["corners"].clone()).unwrap();
+            let hit = want.iter().any(|t| {
+                let tc: Vec<[f64; 2]> = serde_json::from_value(t["corners"].clone()).unwrap();
+                t["id"] == m["id"]
+                    && (0..4).any(|s| {
+                        (0..4)
+                            .map(|i| {
+                                let (a, b) = (c[i], tc[(i + s) % 4]);
+                                (a[0] - b[0]).hypot(a[1] - b[1])
+                            })
+                            .sum::<f64>()
+                            / 4.0
+                            <= 1.0
+                    })
+            });
+            assert!(hit, "{name}: {m} is not in the truth (within 1 px)");
+            matched += 1;
+        }
+    }
+    // The samples are the README's demonstration: the method finds most of their markers.
+    assert!(matched * 10 >= total * 8, "{matched} of {total} markers");
+}

@@ -24,6 +24,10 @@ pub enum MethodArg {
     Normalize,
     /// For t = 0, 5, …, 255: inverse threshold at t, 3×3 blur, detect; keep the best t.
     Iterative,
+    /// seamark's own for turbid, fouled water: candidates on the image and on thresholds 5, 10,
+    /// …, 250, both polarities; fused by place with id votes, verified cell by cell on the gray
+    /// image, corners fitted to its edges (`--inverted` not needed)
+    Underwater,
 }
 
 /// How the iterative method picks its threshold.
@@ -173,6 +177,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         MethodArg::Clahe => Method::Clahe,
         MethodArg::Normalize => Method::Normalize,
         MethodArg::Iterative => Method::Iterative,
+        MethodArg::Underwater => Method::Underwater,
     };
     let select = match args.select {
         SelectArg::First => Select::First,

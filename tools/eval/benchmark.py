@@ -8,6 +8,11 @@ Matching (issue 12): same dictionary and id, mean corner distance <= 4 px under 
 four cyclic corner correspondences; every other detection is a false positive. "union" is a
 marker found by any of OpenCV's methods (the rows above it), with all their false positives
 (counted per method, so one false marker found by several methods counts several times).
+"underwater" is seamark's own method (not in the union). Pose errors are those of the IPPE pose
+of each marker found (`--camera` with the set's camera file; a marker length of 1 scaled by the
+marker's true side): rotation angle to the true rotation, distance to the true position in % of
+the range. Below the table: the corner error of the markers both underwater and each method find,
+and underwater's time per frame against the iterative method's on the same frame.
 False positives are split into wrong ids (no such marker in the image) and misplaced ones (the
 right id, corners further than 4 px: e.g. OpenCV's inverted mode keeping the smaller outline).
 
@@ -41,6 +46,9 @@ METHODS = [
     ("iterative middle", ["--method", "iterative", "--select", "middle"]),
     ("iterative middle --inverted", ["--method", "iterative", "--select", "middle", "--inverted"]),
 ]
+# seamark's own method (not part of the union of OpenCV's methods).
+UNDERWATER = ("underwater", ["--method", "underwater"])
+TIMING_ROUNDS = 2
 RANGE_BINS = [(0.0, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 6.0)]
 FOULING_BINS = [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)]
 MATCH_PX = 4.0
@@ -73,7 +81,10 @@ def simulate(args, sim_dir):
 
 
 def detect(args, flags, images_dir):
-    cmd = [args.seamark, "detect", "--dict", args.dict, "--jobs", "1", "--quiet", *flags, images_dir]
+    # Poses for a marker length of 1: the truth's tvec is this one times the marker's side.
+    camera = os.path.join(os.path.dirname(images_dir), "camera.yml")
+    cmd = [args.seamark, "detect", "--dict", args.dict, "--jobs", "1", "--quiet", "--camera", camera,
+           "--marker-length", "1", *flags, images_dir]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     records = {}
     for line in out.splitlines():
@@ -103,6 +114,7 @@ def evaluate(truth, records):
                     best = (k, e)
             if best:
                 used.add(best[0])
+                m = dict(m, _pose_error=pose_error(dets[best[0]], m), _image=im["file"])
             found.append((m, best[1] if best else None))
         ids = {m["id"] for m in im["markers"]}
         for k, d in enumerate(dets):
@@ -112,6 +124,32 @@ def evaluate(truth, records):
                 else:
                     wrong_id += 1
     return found, (wrong_id, misplaced), ms
+
+
+def rodrigues(r):
+    theta = math.sqrt(sum(v * v for v in r))
+    if theta < 1e-12:
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    k = [v / theta for v in r]
+    c, s, t = math.cos(theta), math.sin(theta), 1 - math.cos(theta)
+    x, y, z = k
+    return [[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+            [z * x * t - y * s, z * y * t + x * s, c + z * z * t]]
+
+
+def pose_error(found, truth):
+    """(rotation error in degrees, position error in % of range) of a detection's pose (marker
+    length 1, scaled by the truth's side) against the truth pose; None without a pose."""
+    pose = found.get("pose")
+    if not pose:
+        return None
+    a, b = rodrigues(pose["rvec"]), rodrigues(truth["rvec"])
+    trace = sum(a[k][i] * b[k][i] for i in range(3) for k in range(3))
+    angle = math.degrees(math.acos(max(-1.0, min(1.0, (trace - 1) / 2))))
+    t = [v * truth["side_m"] for v in pose["tvec"]]
+    dist = math.dist(t, truth["tvec"]) / math.sqrt(sum(v * v for v in truth["tvec"]))
+    return angle, 100.0 * dist
 
 
 def pct(part, whole):
@@ -133,8 +171,44 @@ def row(name, found, false_pos, ms):
         cells.append(pct(sum(e is not None for e in sel), len(sel)))
     cells.append(f"{false_pos[0]} / {false_pos[1]}")
     cells.append(f"{sum(hits) / len(hits):.2f}" if hits else "–")
+    poses = [m.get("_pose_error") for m, e in found if e is not None and m.get("_pose_error")]
+    if poses:
+        rot = sorted(p[0] for p in poses)
+        pos = sorted(p[1] for p in poses)
+        cells.append(f"{sum(rot) / len(rot):.1f} ({rot[len(rot) // 2]:.1f})")
+        cells.append(f"{sum(pos) / len(pos):.1f} ({pos[len(pos) // 2]:.1f})")
+    else:
+        cells += ["–", "–"]
     cells.append(f"{sorted(ms)[len(ms) // 2]:.0f}" if ms else "–")
     return "| " + " | ".join(cells) + " |"
+
+
+def corner_comparison(name, found, uw_found):
+    both = [(a, b) for (_, a), (_, b) in zip(found, uw_found) if a is not None and b is not None]
+    if not both:
+        return f"{name}: –"
+    return (f"{name} {sum(b for _, b in both) / len(both):.2f} vs {sum(a for a, _ in both) / len(both):.2f}"
+            f" ({len(both)})")
+
+
+def timing_line(args, images_dir):
+    """Per-frame time of underwater against iterative (first) on the same frame: alternating
+    rounds, each frame's fastest run per method (the machine may be shared)."""
+    best = {"iterative": {}, "underwater": {}}
+    flags = {"iterative": ["--method", "iterative", "--select", "first"], "underwater": UNDERWATER[1]}
+    for _ in range(TIMING_ROUNDS):
+        for method in ("iterative", "underwater"):
+            for f, r in detect(args, flags[method], images_dir).items():
+                ms = r.get("elapsed_ms", 0.0)
+                best[method][f] = min(ms, best[method].get(f, ms))
+    ratios = sorted(best["underwater"][f] / best["iterative"][f] for f in best["iterative"]
+                    if best["iterative"][f] > 0 and f in best["underwater"])
+    if not ratios:
+        return ""
+    within = sum(r <= 1.0 for r in ratios)
+    return (f"Time per frame, underwater / iterative (first) on the same frame, single thread, fastest of "
+            f"{TIMING_ROUNDS} alternating rounds: median {ratios[len(ratios) // 2]:.2f}, largest {ratios[-1]:.2f}; "
+            f"{within} of {len(ratios)} frames no slower.")
 
 
 def main():
@@ -157,14 +231,17 @@ def main():
     images_dir = os.path.join(sim_dir, "images")
     head = (["method", "recall"] + [f"{lo:g}–{hi:g} m" for lo, hi in RANGE_BINS]
             + [f"fouling {lo:g}–{min(hi, 1):g}" for lo, hi in FOULING_BINS]
-            + ["flat", "3D", "false pos. (wrong id / misplaced)", "corner err. (px)", "ms / frame"])
+            + ["flat", "3D", "false pos. (wrong id / misplaced)", "corner err. (px)",
+               "rotation err. (°) mean (median)", "position err. (% of range) mean (median)", "ms / frame"])
     lines = [f"Benchmark: `seamark simulate --seed {args.seed} --count {args.count} --size {args.size} "
              f"--kinds {args.kinds} --dict {args.dict}`: {n} markers in {args.count} images.", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     union_found = None
     union_fp = [0, 0]
+    per_method = []
     for name, flags in METHODS:
         found, fp, ms = evaluate(truth, detect(args, flags, images_dir))
+        per_method.append((name, found))
         print(f"benchmark: {name}: {sum(e is not None for _, e in found)}/{n}", file=sys.stderr)
         lines.append(row(name, found, fp, ms))
         union_fp = [union_fp[0] + fp[0], union_fp[1] + fp[1]]
@@ -173,6 +250,16 @@ def main():
         else:
             union_found = [(m, a if a is not None else b) for (m, a), (_, b) in zip(union_found, found)]
     lines.append(row("union of the above", union_found, union_fp, []))
+    uw_records = detect(args, UNDERWATER[1], images_dir)
+    uw_found, uw_fp, uw_ms = evaluate(truth, uw_records)
+    print(f"benchmark: underwater: {sum(e is not None for _, e in uw_found)}/{n}", file=sys.stderr)
+    lines.append(row("**underwater**", uw_found, uw_fp, uw_ms))
+    lines.append("")
+    # Corners of the markers both find, per OpenCV method.
+    lines.append("Corner error on the markers that both find (px), underwater vs each method: "
+                 + "; ".join(corner_comparison(name, f, uw_found) for name, f in per_method) + ".")
+    lines.append("")
+    lines.append(timing_line(args, images_dir))
     text = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, f"table_seed{args.seed}.md"), "w") as f:
         f.write(text)

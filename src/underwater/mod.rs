@@ -1,0 +1,207 @@
+//! The `underwater` method's own stages: seamark's method for turbid, fouled frames with flat and
+//! 3D (inverted) markers, beyond the seed paper's methods (which stay bit-exact with OpenCV).
+//!
+//! OpenCV's pipeline decodes a marker from one binarisation of the frame; underwater that one
+//! binarisation is usually wrong somewhere (backscatter and a spotlight make the illumination
+//! uneven, fouling lowers the contrast below `adaptiveThreshConstant`, and OpenCV's inverted mode
+//! may keep the inner outline of a 3D marker). The [`Detector`](crate::Detector) therefore runs its
+//! unchanged candidate search and decoding on several views of the frame, each in both
+//! polarities ([`views`]), and these stages combine the results:
+//!
+//! 1. [`fuse`]: detections of one place are grouped, its id is voted (one vote per view), the
+//!    corners are the median of the winning id's detections;
+//! 2. [`verify`]: the winning code must explain the grey levels of the gray image itself, all
+//!    cells at once, clearly better than any other code of the dictionary;
+//! 3. [`edges`]: the fused corners are refined to the half-way crossings of the gray image's edges
+//!    (thresholded outlines shift with their threshold);
+//! 4. [`accept`]: enough votes, no real dissent, verified (more strictly for a place only one view
+//!    decoded); overlapping places keep the better supported one.
+//!
+//! Default views ([`UnderwaterParams::default`]): the gray image and the global thresholds 5, 10,
+//! …, 250 (one adaptive-threshold window on those, since a thresholded image is binary), each in
+//! both polarities: about as much work as the iterative method's 52 thresholds. Measured on the
+//! simulator's scenes by `tools/eval/benchmark.py` (README).
+//!
+//! A place that fails any test is dropped: a missed marker costs one observation, a false one
+//! moves the vehicle's position estimate.
+
+pub mod edges;
+pub mod fuse;
+pub mod verify;
+
+pub use fuse::{FuseParams, Place, ViewMarker};
+pub use verify::{Evidence, VerifyParams};
+
+use crate::Marker;
+use image::GrayImage;
+
+/// One view of the frame that the candidate search and decoding run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// The gray image as it is (for light-bordered markers: its negative).
+    Gray,
+    /// CLAHE (clip 2, 8 × 8 tiles) then a 3 × 3 box blur: local contrast for low-contrast and
+    /// unevenly lit markers (not in the default views: on the simulator's scenes it added about
+    /// one marker in a hundred for a third more time).
+    Clahe,
+    /// `blur₃ₓ₃(threshold(gray, t))` as the iterative method makes it: the global threshold
+    /// finds markers whose contrast is below the adaptive threshold's constant.
+    Threshold(u8),
+}
+
+/// The views [`crate::Method::Underwater`] runs, each in both polarities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnderwaterParams {
+    /// The views.
+    pub views: Vec<View>,
+    /// Grouping of detections into places.
+    pub fuse: FuseParams,
+    /// Verification on the gray image of a place that two views or more decoded.
+    pub verify: VerifyParams,
+    /// The stricter verification of a place that one view decoded.
+    pub verify_single: VerifyParams,
+    /// The one adaptive-threshold window used on the [`View::Threshold`] views (`None`: the
+    /// parameters' windows). A thresholded image is binary, so every window finds the same
+    /// outlines (the boundaries of its regions); one is enough.
+    pub threshold_window: Option<i32>,
+    /// Refine the fused corners to the half-way edges of the gray image ([`edges`]).
+    pub refine_edges: bool,
+    /// Fewest views (view × polarity) that must decode a place's id.
+    pub min_votes: usize,
+    /// Largest accepted share of dissenting views at a place (views that decoded another id or
+    /// polarity there), relative to its votes.
+    pub max_dissent_ratio: f32,
+}
+
+impl Default for UnderwaterParams {
+    fn default() -> Self {
+        let mut views = vec![View::Gray];
+        views.extend((5..=250).step_by(5).map(|t| View::Threshold(t as u8)));
+        UnderwaterParams {
+            views,
+            fuse: FuseParams::default(),
+            verify: VerifyParams::default(),
+            verify_single: VerifyParams {
+                min_separation: 4.0,
+                max_cell_errors: 0,
+                min_margin: 1.5,
+            },
+            threshold_window: Some(5),
+            refine_edges: true,
+            min_votes: 1,
+            max_dissent_ratio: 0.25,
+        }
+    }
+}
+
+/// A place that [`accept`] kept, with its evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accepted {
+    /// The fused place.
+    pub place: Place,
+    /// Its verification on the gray image.
+    pub evidence: Evidence,
+}
+
+/// The places that pass the votes, dissent and verification tests on `gray`, overlapping ones
+/// reduced to the best supported (most votes, then the larger separation); in order of id, then
+/// position.
+pub fn accept(
+    gray: &GrayImage,
+    dictionary: &crate::Dictionary,
+    places: Vec<Place>,
+    params: &UnderwaterParams,
+) -> Vec<Accepted> {
+    let mut kept: Vec<Accepted> = places
+        .into_iter()
+        .filter(|p| {
+            p.votes >= params.min_votes
+                && p.dissent as f32 <= params.max_dissent_ratio * p.votes as f32
+        })
+        .filter_map(|mut place| {
+            if params.refine_edges {
+                let cell =
+                    fuse::mean_side(&place.corners) as f64 / (dictionary.marker_size() + 2) as f64;
+                let reach = (0.6 * cell).max(1.5);
+                if let Some(c) = edges::refine_corners(gray, &place.corners, reach, 4.0) {
+                    place.corners = c;
+                }
+            }
+            let evidence = verify::verify_marker(
+                gray,
+                &place.corners,
+                dictionary,
+                place.id as usize,
+                place.light_border,
+            )?;
+            let rule = if place.votes >= 2 {
+                &params.verify
+            } else {
+                &params.verify_single
+            };
+            evidence
+                .accepted(rule)
+                .then_some(Accepted { place, evidence })
+        })
+        .collect();
+    // Best supported first; a place overlapping a better one is dropped.
+    kept.sort_by(|a, b| {
+        b.place
+            .votes
+            .cmp(&a.place.votes)
+            .then(b.evidence.separation.total_cmp(&a.evidence.separation))
+    });
+    let mut out: Vec<Accepted> = Vec::new();
+    for a in kept {
+        if !out
+            .iter()
+            .any(|o| overlaps(&o.place.corners, &a.place.corners))
+        {
+            out.push(a);
+        }
+    }
+    out.sort_by(|a, b| {
+        let (ca, cb) = (a.place.corners[0], b.place.corners[0]);
+        a.place
+            .id
+            .cmp(&b.place.id)
+            .then(ca[1].total_cmp(&cb[1]))
+            .then(ca[0].total_cmp(&cb[0]))
+    });
+    out
+}
+
+/// Whether either quadrilateral's centre lies inside the other.
+fn overlaps(a: &[[f32; 2]; 4], b: &[[f32; 2]; 4]) -> bool {
+    let inside = |q: &[[f32; 2]; 4], p: [f32; 2]| {
+        let mut sign = 0i32;
+        for i in 0..4 {
+            let (u, v) = (q[i], q[(i + 1) % 4]);
+            let cross = (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+            let s = if cross > 0.0 { 1 } else { -1 };
+            if sign != 0 && s != sign {
+                return false;
+            }
+            sign = s;
+        }
+        true
+    };
+    let centre = |q: &[[f32; 2]; 4]| {
+        [
+            q.iter().map(|p| p[0]).sum::<f32>() / 4.0,
+            q.iter().map(|p| p[1]).sum::<f32>() / 4.0,
+        ]
+    };
+    inside(a, centre(b)) || inside(b, centre(a))
+}
+
+/// The accepted places as markers.
+pub fn markers(accepted: &[Accepted]) -> Vec<Marker> {
+    accepted
+        .iter()
+        .map(|a| Marker {
+            id: a.place.id,
+            corners: a.place.corners,
+        })
+        .collect()
+}
