@@ -181,11 +181,16 @@ impl Detector {
         if subpix {
             p.corner_refinement_method = CornerRefineMethod::None;
         }
-        let mut pt = p.clone();
-        if let Some(w) = uw.threshold_window {
-            pt.adaptive_thresh_win_size_min = w;
-            pt.adaptive_thresh_win_size_max = w;
-        }
+        // The parameters of the k-th view when it is a threshold view.
+        let threshold_params = |k: usize| {
+            let mut pt = p.clone();
+            if !uw.threshold_windows.is_empty() {
+                let w = uw.threshold_windows[k % uw.threshold_windows.len()];
+                pt.adaptive_thresh_win_size_min = w;
+                pt.adaptive_thresh_win_size_max = w;
+            }
+            pt
+        };
         let mut histogram = [0usize; 256];
         for &v in gray.as_raw() {
             histogram[usize::from(v)] += 1;
@@ -233,6 +238,7 @@ impl Detector {
                 }
                 // The inverse threshold makes light-bordered markers dark-bordered.
                 View::Threshold(t) => {
+                    let pt = threshold_params(k);
                     self.detect_at_threshold(gray, t, false, &extent, !light, &pt)?
                 }
             };

@@ -60,10 +60,12 @@ pub struct UnderwaterParams {
     pub verify: VerifyParams,
     /// The stricter verification of a place that one view decoded.
     pub verify_single: VerifyParams,
-    /// The one adaptive-threshold window used on the [`View::Threshold`] views (`None`: the
-    /// parameters' windows). A thresholded image is binary, so every window finds the same
-    /// outlines (the boundaries of its regions); one is enough.
-    pub threshold_window: Option<i32>,
+    /// The adaptive-threshold window of each [`View::Threshold`] view (the k-th view's is entry
+    /// `k mod len`; empty: the parameters' windows). A thresholded image is binary, so every
+    /// window finds the boundaries of its regions and one is enough: the default, 5, found as
+    /// many markers on the simulator's scenes as OpenCV's three (3, 13, 23) in a third of the
+    /// time; alternating 5 and 13 found fewer.
+    pub threshold_windows: Vec<i32>,
     /// Refine the fused corners to the half-way edges of the gray image ([`edges`]).
     pub refine_edges: bool,
     /// Fewest views (view × polarity) that must decode a place's id.
@@ -86,7 +88,7 @@ impl Default for UnderwaterParams {
                 max_cell_errors: 0,
                 min_margin: 1.5,
             },
-            threshold_window: Some(5),
+            threshold_windows: vec![5],
             refine_edges: true,
             min_votes: 1,
             max_dissent_ratio: 0.25,
