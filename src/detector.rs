@@ -191,25 +191,59 @@ impl Detector {
             }
             pt
         };
-        let mut histogram = [0usize; 256];
-        for &v in gray.as_raw() {
-            histogram[usize::from(v)] += 1;
+        /// Pixels `≤ t` for every t, and the extent, of an image the threshold views cut.
+        struct Cut {
+            below: Vec<usize>,
+            extent: Extent,
         }
-        let below = |t: u8| histogram[..=usize::from(t)].iter().sum::<usize>();
-        let total = gray.as_raw().len();
-        let extent = Extent::of(gray);
+        let cut = |img: &GrayImage| {
+            let mut histogram = [0usize; 256];
+            for &v in img.as_raw() {
+                histogram[usize::from(v)] += 1;
+            }
+            let below = histogram
+                .iter()
+                .scan(0, |acc, &h| {
+                    *acc += h;
+                    Some(*acc)
+                })
+                .collect();
+            Cut {
+                below,
+                extent: Extent::of(img),
+            }
+        };
+        let full = cut(gray);
+        let half = if uw.views.iter().any(|v| matches!(v, View::HalfThreshold(_))) {
+            underwater::half_size(gray).map(|h| {
+                let c = cut(&h);
+                (h, c)
+            })
+        } else {
+            None
+        };
         // (view, light_border) pairs; thresholds that give the binary image of an earlier one
         // are left out (same detections, one vote).
         let mut jobs: Vec<(usize, bool)> = Vec::new();
-        let mut seen_below: Vec<usize> = Vec::new();
+        let (mut seen_full, mut seen_half): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
         for (k, v) in uw.views.iter().enumerate() {
-            if let View::Threshold(t) = *v {
-                let n = below(t);
-                if n == 0 || n == total || seen_below.contains(&n) {
+            let (t, img, c, seen) = match *v {
+                View::Threshold(t) => (t, gray, &full, &mut seen_full),
+                View::HalfThreshold(t) => match &half {
+                    Some((h, c)) => (t, h, c, &mut seen_half),
+                    None => continue,
+                },
+                _ => {
+                    jobs.push((k, false));
+                    jobs.push((k, true));
                     continue;
                 }
-                seen_below.push(n);
+            };
+            let n = c.below[usize::from(t)];
+            if n == 0 || n == img.as_raw().len() || seen.contains(&n) {
+                continue;
             }
+            seen.push(n);
             jobs.push((k, false));
             jobs.push((k, true));
         }
@@ -239,7 +273,22 @@ impl Detector {
                 // The inverse threshold makes light-bordered markers dark-bordered.
                 View::Threshold(t) => {
                     let pt = threshold_params(k);
-                    self.detect_at_threshold(gray, t, false, &extent, !light, &pt)?
+                    self.detect_at_threshold(gray, t, false, &full.extent, !light, &pt)?
+                }
+                View::HalfThreshold(t) => {
+                    let pt = threshold_params(k);
+                    let Some((h, c)) = &half else {
+                        return Ok(Vec::new());
+                    };
+                    let mut d = self.detect_at_threshold(h, t, false, &c.extent, !light, &pt)?;
+                    // Half-size pixel centres: x_full = 2·x_half + 0.5.
+                    for m in &mut d.markers {
+                        for q in &mut m.corners {
+                            q[0] = 2.0 * q[0] + 0.5;
+                            q[1] = 2.0 * q[1] + 0.5;
+                        }
+                    }
+                    d
                 }
             };
             Ok(detection
@@ -257,7 +306,7 @@ impl Detector {
             detections.extend(v?);
         }
         let places = underwater::fuse::fuse(&detections, &uw.fuse);
-        let mut accepted = underwater::accept(gray, &self.dictionary, places, uw);
+        let (mut accepted, rejected) = underwater::accept(gray, &self.dictionary, places, uw);
         if subpix {
             let sp = subpix_params(&self.params);
             let n = self.dictionary.marker_size() as i32;
@@ -273,6 +322,7 @@ impl Detector {
             },
             detections,
             accepted,
+            rejected,
         })
     }
 
@@ -631,6 +681,8 @@ pub struct UnderwaterResult {
     pub detections: Vec<ViewMarker>,
     /// The accepted places with their votes and evidence.
     pub accepted: Vec<underwater::Accepted>,
+    /// The places dropped, with the reason.
+    pub rejected: Vec<underwater::Rejected>,
 }
 
 /// The largest (odd) adaptive-threshold window the parameters give.

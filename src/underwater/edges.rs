@@ -60,20 +60,21 @@ fn intersect(l1: [f64; 3], l2: [f64; 3]) -> Option<[f64; 2]> {
 }
 
 /// The half-way crossings along the side from `a` to `b` (the marker's centre on the inner side),
-/// probing up to `reach` pixels to either side; `None` where the edge has no contrast above
-/// `min_step` grey levels.
+/// probing up to `reach` pixels to either side, and the number of places probed. A place counts
+/// only where the outside is lighter than the inside (darker with `light_border`) by at least
+/// `min_step` grey levels: an edge of the wrong sign is not this marker's border.
 fn side_crossings(
     gray: &GrayImage,
     a: [f64; 2],
     b: [f64; 2],
     centre: [f64; 2],
     reach: f64,
-    min_step: f64,
-) -> Vec<[f64; 2]> {
+    edge: &Edge,
+) -> (Vec<[f64; 2]>, usize) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len = (dx * dx + dy * dy).sqrt();
     if len < 4.0 {
-        return Vec::new();
+        return (Vec::new(), 0);
     }
     let mut normal = [-dy / len, dx / len];
     let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
@@ -99,7 +100,12 @@ fn side_crossings(
         let third = m / 3;
         let inside = profile[..third].iter().sum::<f64>() / third as f64;
         let outside = profile[m - third..].iter().sum::<f64>() / third as f64;
-        if (outside - inside).abs() < min_step {
+        let contrast = if edge.light_border {
+            inside - outside
+        } else {
+            outside - inside
+        };
+        if contrast < edge.min_step {
             continue;
         }
         let level = 0.5 * (inside + outside);
@@ -122,17 +128,30 @@ fn side_crossings(
             out.push([p[0] + u * normal[0], p[1] + u * normal[1]]);
         }
     }
-    out
+    (out, samples)
+}
+
+/// What an edge of the marker must look like for [`refine_corners`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Edge {
+    /// The marker's border is lighter than its surroundings (a 3D marker's plate).
+    pub light_border: bool,
+    /// Smallest grey-level step across the edge.
+    pub min_step: f64,
+    /// Smallest share of the places probed along each side where the edge is found (after
+    /// outlier rejection): fouling may hide part of a side, but a side mostly without an edge
+    /// is not one.
+    pub min_share: f64,
 }
 
 /// The corners (any consistent order) refined to the half-way edges of `gray`, probing `reach`
-/// pixels across each side; `None` when a side has too few crossings, or a corner would move by
-/// more than `reach` (the outline was not this marker's edge).
+/// pixels across each side; `None` when a side has too few crossings (see [`Edge`]), or a corner
+/// would move by more than `reach` (the outline was not this marker's edge).
 pub fn refine_corners(
     gray: &GrayImage,
     corners: &[[f32; 2]; 4],
     reach: f64,
-    min_step: f64,
+    edge: &Edge,
 ) -> Option<[[f32; 2]; 4]> {
     let c: Vec<[f64; 2]> = corners
         .iter()
@@ -144,15 +163,16 @@ pub fn refine_corners(
     ];
     let mut lines = Vec::with_capacity(4);
     for i in 0..4 {
-        let mut pts = side_crossings(gray, c[i], c[(i + 1) % 4], centre, reach, min_step);
-        if pts.len() < 4 {
+        let (mut pts, probed) = side_crossings(gray, c[i], c[(i + 1) % 4], centre, reach, edge);
+        let needed = ((edge.min_share * probed as f64).ceil() as usize).max(4);
+        if pts.len() < needed {
             return None;
         }
         // One round of outlier rejection: crossings more than a pixel off the first fit are
         // fouling or snow on the edge.
         let line = fit_line(&pts)?;
         pts.retain(|p| (line[0] * p[0] + line[1] * p[1] - line[2]).abs() <= 1.0);
-        if pts.len() < 4 {
+        if pts.len() < needed {
             return None;
         }
         lines.push(fit_line(&pts)?);
@@ -174,6 +194,12 @@ pub fn refine_corners(
 mod tests {
     use super::*;
 
+    const DARK: Edge = Edge {
+        light_border: false,
+        min_step: 10.0,
+        min_share: 0.4,
+    };
+
     /// A dark square (40 grey) on light (200), edges at x, y = 20.3 and 60.3, anti-aliased by
     /// area coverage.
     fn square() -> GrayImage {
@@ -190,7 +216,7 @@ mod tests {
         let img = square();
         // Outline off by up to 2 px, as a threshold's contour would be.
         let start = [[21.0, 19.0], [62.0, 21.0], [59.0, 61.0], [19.0, 59.0]];
-        let got = refine_corners(&img, &start, 4.0, 10.0).unwrap();
+        let got = refine_corners(&img, &start, 4.0, &DARK).unwrap();
         // Pixel centres at integers, so the edges lie at 20.3 and 60.3 exactly.
         let want = [[20.3, 20.3], [60.3, 20.3], [60.3, 60.3], [20.3, 60.3]];
         for (g, w) in got.iter().zip(want) {
@@ -205,6 +231,28 @@ mod tests {
     fn no_edge_no_refinement() {
         let flat = GrayImage::from_pixel(80, 80, image::Luma([100]));
         let start = [[20.0, 20.0], [60.0, 20.0], [60.0, 60.0], [20.0, 60.0]];
-        assert!(refine_corners(&flat, &start, 4.0, 10.0).is_none());
+        assert!(refine_corners(&flat, &start, 4.0, &DARK).is_none());
+    }
+
+    #[test]
+    fn an_edge_of_the_other_sign_is_not_the_border() {
+        let img = square();
+        let start = [[20.0, 20.0], [60.0, 20.0], [60.0, 60.0], [20.0, 60.0]];
+        let light = Edge {
+            light_border: true,
+            ..DARK
+        };
+        assert!(refine_corners(&img, &start, 4.0, &light).is_none());
+    }
+
+    #[test]
+    fn a_bright_spot_has_no_sides() {
+        // Marine snow: a light blob on a flat background, an outline around it.
+        let img = GrayImage::from_fn(80, 80, |x, y| {
+            let d = ((x as f64 - 40.0).powi(2) + (y as f64 - 40.0).powi(2)).sqrt();
+            image::Luma([if d < 6.0 { 230 } else { 90 }])
+        });
+        let start = [[25.0, 25.0], [55.0, 25.0], [55.0, 55.0], [25.0, 55.0]];
+        assert!(refine_corners(&img, &start, 4.0, &DARK).is_none());
     }
 }

@@ -28,6 +28,8 @@ pub struct Place {
     pub votes: usize,
     /// Views that decoded something else at this place.
     pub dissent: usize,
+    /// The winning id's outlines as the views found them, in view order.
+    pub outlines: Vec<[[f32; 2]; 4]>,
 }
 
 /// Rules of [`fuse`].
@@ -144,6 +146,7 @@ pub fn fuse(detections: &[ViewMarker], params: &FuseParams) -> Vec<Place> {
                 corners,
                 votes: views.len(),
                 dissent: total - views.len(),
+                outlines: winners.iter().map(|d| d.marker.corners).collect(),
             }
         })
         .collect()

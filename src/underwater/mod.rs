@@ -17,10 +17,12 @@
 //! 4. [`accept`]: enough votes, no real dissent, verified (more strictly for a place only one view
 //!    decoded); overlapping places keep the better supported one.
 //!
-//! Default views ([`UnderwaterParams::default`]): the gray image and the global thresholds 5, 10,
-//! …, 250 (one adaptive-threshold window on those, since a thresholded image is binary), each in
-//! both polarities: about as much work as the iterative method's 52 thresholds. Measured on the
-//! simulator's scenes by `tools/eval/benchmark.py` (README).
+//! Default views ([`UnderwaterParams::default`]): the gray image, the global thresholds 10, 20,
+//! …, 250 and, on the image at half size, 5, 10, …, 250 (one adaptive-threshold window on those,
+//! since a thresholded image is binary), each in both polarities: less work than the iterative
+//! method's 52 thresholds. Measured on the simulator's scenes by `tools/eval/benchmark.py`
+//! (README); on the development scenes (seeds 7, 8, 9) the half-size sweep found as many
+//! markers as a second full-size one (5, 15, …, 245) in a quarter of its time.
 //!
 //! A place that fails any test is dropped: a missed marker costs one observation, a false one
 //! moves the vehicle's position estimate.
@@ -47,6 +49,33 @@ pub enum View {
     /// `blur₃ₓ₃(threshold(gray, t))` as the iterative method makes it: the global threshold
     /// finds markers whose contrast is below the adaptive threshold's constant.
     Threshold(u8),
+    /// [`View::Threshold`] on the image reduced to half size ([`half_size`]): fouling specks
+    /// and sensor noise averaged away, so that a large fouled marker's border stays one region,
+    /// at a quarter of the cost.
+    HalfThreshold(u8),
+}
+
+/// The image at half size, each pixel the rounded mean of a 2 × 2 block (an odd last row or
+/// column dropped); `None` below 2 × 2.
+pub fn half_size(gray: &GrayImage) -> Option<GrayImage> {
+    let (w, h) = (gray.width() / 2, gray.height() / 2);
+    if w == 0 || h == 0 {
+        return None;
+    }
+    let stride = gray.width() as usize;
+    let raw = gray.as_raw();
+    let mut out = Vec::with_capacity(w as usize * h as usize);
+    for y in 0..h as usize {
+        let (r0, r1) = (&raw[2 * y * stride..], &raw[(2 * y + 1) * stride..]);
+        for x in 0..w as usize {
+            let s = u32::from(r0[2 * x])
+                + u32::from(r0[2 * x + 1])
+                + u32::from(r1[2 * x])
+                + u32::from(r1[2 * x + 1]);
+            out.push(((s + 2) / 4) as u8);
+        }
+    }
+    GrayImage::from_raw(w, h, out)
 }
 
 /// The views [`crate::Method::Underwater`] runs, each in both polarities.
@@ -66,8 +95,11 @@ pub struct UnderwaterParams {
     /// many markers on the simulator's scenes as OpenCV's three (3, 13, 23) in a third of the
     /// time; alternating 5 and 13 found fewer.
     pub threshold_windows: Vec<i32>,
-    /// Refine the fused corners to the half-way edges of the gray image ([`edges`]).
+    /// Refine the fused corners to the half-way edges of the gray image ([`edges`]); a place
+    /// whose sides are not found is dropped.
     pub refine_edges: bool,
+    /// The edges required (`light_border` is set per place).
+    pub edge: edges::Edge,
     /// Fewest views (view × polarity) that must decode a place's id.
     pub min_votes: usize,
     /// Largest accepted share of dissenting views at a place (views that decoded another id or
@@ -78,7 +110,8 @@ pub struct UnderwaterParams {
 impl Default for UnderwaterParams {
     fn default() -> Self {
         let mut views = vec![View::Gray];
-        views.extend((5..=250).step_by(5).map(|t| View::Threshold(t as u8)));
+        views.extend((10..=250).step_by(10).map(|t| View::Threshold(t as u8)));
+        views.extend((5..=250).step_by(5).map(|t| View::HalfThreshold(t as u8)));
         UnderwaterParams {
             views,
             fuse: FuseParams::default(),
@@ -90,6 +123,11 @@ impl Default for UnderwaterParams {
             },
             threshold_windows: vec![5],
             refine_edges: true,
+            edge: edges::Edge {
+                light_border: false,
+                min_step: 4.0,
+                min_share: 0.4,
+            },
             min_votes: 1,
             max_dissent_ratio: 0.25,
         }
@@ -105,47 +143,111 @@ pub struct Accepted {
     pub evidence: Evidence,
 }
 
+/// Why [`accept`] dropped a place.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reason {
+    /// Fewer votes than [`UnderwaterParams::min_votes`].
+    FewVotes,
+    /// Too many views decoded another id or polarity there.
+    Dissent,
+    /// Its cells could not be sampled (partly outside the image).
+    Unsampled,
+    /// Its sides are not edges of the gray image ([`edges::refine_corners`] failed): a pattern
+    /// inside a uniform area (marine snow) or an outline off the marker.
+    NoEdges,
+    /// The gray image does not show the code clearly enough.
+    Evidence(Evidence),
+    /// It overlaps a better supported place.
+    Overlap,
+}
+
+/// A place that [`accept`] dropped, with the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejected {
+    /// The fused place (corners refined if [`UnderwaterParams::refine_edges`] got that far).
+    pub place: Place,
+    /// Why it was dropped.
+    pub reason: Reason,
+}
+
 /// The places that pass the votes, dissent and verification tests on `gray`, overlapping ones
 /// reduced to the best supported (most votes, then the larger separation); in order of id, then
-/// position.
+/// position. Also returns the dropped places with the reason.
 pub fn accept(
     gray: &GrayImage,
     dictionary: &crate::Dictionary,
     places: Vec<Place>,
     params: &UnderwaterParams,
-) -> Vec<Accepted> {
-    let mut kept: Vec<Accepted> = places
-        .into_iter()
-        .filter(|p| {
-            p.votes >= params.min_votes
-                && p.dissent as f32 <= params.max_dissent_ratio * p.votes as f32
-        })
-        .filter_map(|mut place| {
-            if params.refine_edges {
-                let cell =
-                    fuse::mean_side(&place.corners) as f64 / (dictionary.marker_size() + 2) as f64;
-                let reach = (0.6 * cell).max(1.5);
-                if let Some(c) = edges::refine_corners(gray, &place.corners, reach, 4.0) {
-                    place.corners = c;
+) -> (Vec<Accepted>, Vec<Rejected>) {
+    let mut rejected = Vec::new();
+    let mut kept: Vec<Accepted> = Vec::new();
+    for mut place in places {
+        if place.votes < params.min_votes {
+            rejected.push(Rejected {
+                place,
+                reason: Reason::FewVotes,
+            });
+            continue;
+        }
+        if place.dissent as f32 > params.max_dissent_ratio * place.votes as f32 {
+            rejected.push(Rejected {
+                place,
+                reason: Reason::Dissent,
+            });
+            continue;
+        }
+        if params.refine_edges {
+            let cell =
+                fuse::mean_side(&place.corners) as f64 / (dictionary.marker_size() + 2) as f64;
+            let reach = (0.6 * cell).max(1.5);
+            let edge = edges::Edge {
+                light_border: place.light_border,
+                ..params.edge
+            };
+            // The median outline first; when its sides are not found (views that found
+            // different outlines, e.g. a 3D marker's plate and its enclosure, can give a median
+            // that is neither), each view's own outline.
+            let refined = std::iter::once(&place.corners)
+                .chain(place.outlines.iter())
+                .find_map(|c| edges::refine_corners(gray, c, reach, &edge));
+            match refined {
+                Some(c) => place.corners = c,
+                None => {
+                    rejected.push(Rejected {
+                        place,
+                        reason: Reason::NoEdges,
+                    });
+                    continue;
                 }
             }
-            let evidence = verify::verify_marker(
-                gray,
-                &place.corners,
-                dictionary,
-                place.id as usize,
-                place.light_border,
-            )?;
-            let rule = if place.votes >= 2 {
-                &params.verify
-            } else {
-                &params.verify_single
-            };
-            evidence
-                .accepted(rule)
-                .then_some(Accepted { place, evidence })
-        })
-        .collect();
+        }
+        let Some(evidence) = verify::verify_marker(
+            gray,
+            &place.corners,
+            dictionary,
+            place.id as usize,
+            place.light_border,
+        ) else {
+            rejected.push(Rejected {
+                place,
+                reason: Reason::Unsampled,
+            });
+            continue;
+        };
+        let rule = if place.votes >= 2 {
+            &params.verify
+        } else {
+            &params.verify_single
+        };
+        if evidence.accepted(rule) {
+            kept.push(Accepted { place, evidence });
+        } else {
+            rejected.push(Rejected {
+                place,
+                reason: Reason::Evidence(evidence),
+            });
+        }
+    }
     // Best supported first; a place overlapping a better one is dropped.
     kept.sort_by(|a, b| {
         b.place
@@ -155,10 +257,15 @@ pub fn accept(
     });
     let mut out: Vec<Accepted> = Vec::new();
     for a in kept {
-        if !out
+        if out
             .iter()
             .any(|o| overlaps(&o.place.corners, &a.place.corners))
         {
+            rejected.push(Rejected {
+                place: a.place,
+                reason: Reason::Overlap,
+            });
+        } else {
             out.push(a);
         }
     }
@@ -170,7 +277,7 @@ pub fn accept(
             .then(ca[1].total_cmp(&cb[1]))
             .then(ca[0].total_cmp(&cb[0]))
     });
-    out
+    (out, rejected)
 }
 
 /// Whether either quadrilateral's centre lies inside the other.
@@ -206,4 +313,33 @@ pub fn markers(accepted: &[Accepted]) -> Vec<Marker> {
             corners: a.place.corners,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_size_rounds_the_block_means_and_drops_an_odd_edge() {
+        let img = GrayImage::from_raw(
+            5,
+            3,
+            vec![0, 1, 10, 20, 99, 2, 2, 30, 41, 99, 7, 7, 7, 7, 7],
+        )
+        .unwrap();
+        let h = half_size(&img).unwrap();
+        assert_eq!(h.dimensions(), (2, 1));
+        // Means 5/4 = 1.25 → 1 and 101/4 = 25.25 → 25; the fifth column and third row dropped.
+        assert_eq!(h.as_raw(), &vec![1, 25]);
+        assert!(half_size(&GrayImage::new(1, 9)).is_none());
+    }
+
+    #[test]
+    fn overlap_is_centre_inside() {
+        let a = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
+        let b = [[4.0, 4.0], [8.0, 4.0], [8.0, 8.0], [4.0, 8.0]];
+        let c = [[20.0, 0.0], [30.0, 0.0], [30.0, 10.0], [20.0, 10.0]];
+        assert!(overlaps(&a, &b) && overlaps(&b, &a));
+        assert!(!overlaps(&a, &c));
+    }
 }
