@@ -24,8 +24,8 @@ pub enum MethodArg {
     Normalize,
     /// For t = 0, 5, …, 255: inverse threshold at t, 3×3 blur, detect; keep the best t.
     Iterative,
-    /// seamark's own for turbid, fouled water: candidates on the image, on thresholds 10, 20, …,
-    /// 250 and, at half size, 5, 10, …, 250, both polarities; fused by place with id votes,
+    /// seamark's own for turbid, fouled water: candidates on thresholds 10, 20, …, 250 and, at
+    /// half size, 5, 10, …, 250, both polarities; fused by place with id votes,
     /// verified cell by cell on the gray image, corners fitted to its edges (`--inverted` not
     /// needed)
     Underwater,

@@ -17,12 +17,13 @@
 //! 4. [`accept`]: enough votes, no real dissent, verified (more strictly for a place only one view
 //!    decoded); overlapping places keep the better supported one.
 //!
-//! Default views ([`UnderwaterParams::default`]): the gray image, the global thresholds 10, 20,
-//! …, 250 and, on the image at half size, 5, 10, …, 250 (one adaptive-threshold window on those,
-//! since a thresholded image is binary), each in both polarities: less work than the iterative
-//! method's 52 thresholds. Measured on the simulator's scenes by `tools/eval/benchmark.py`
-//! (README); on the development scenes (seeds 7, 8, 9) the half-size sweep found as many
-//! markers as a second full-size one (5, 15, …, 245) in a quarter of its time.
+//! Default views ([`UnderwaterParams::default`]): the global thresholds 10, 20, …, 250 and, on
+//! the image at half size, 5, 10, …, 250 (one adaptive-threshold window, since a thresholded image
+//! is binary), each in both polarities: less work than the iterative method's 52 thresholds.
+//! Measured on the simulator's scenes by `tools/eval/benchmark.py` (README). On the development
+//! scenes (seeds 7, 8, 9) the half-size sweep found as many markers as a second full-size one
+//! (5, 15, …, 245) in a quarter of its time, and the gray image itself ([`View::Gray`]) added one
+//! marker in 263 for a seventh more time, so it is not a default view.
 //!
 //! A place that fails any test is dropped: a missed marker costs one observation, a false one
 //! moves the vehicle's position estimate.
@@ -109,7 +110,7 @@ pub struct UnderwaterParams {
 
 impl Default for UnderwaterParams {
     fn default() -> Self {
-        let mut views = vec![View::Gray];
+        let mut views = Vec::new();
         views.extend((10..=250).step_by(10).map(|t| View::Threshold(t as u8)));
         views.extend((5..=250).step_by(5).map(|t| View::HalfThreshold(t as u8)));
         UnderwaterParams {
