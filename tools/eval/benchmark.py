@@ -48,7 +48,7 @@ METHODS = [
 ]
 # seamark's own method (not part of the union of OpenCV's methods).
 UNDERWATER = ("underwater", ["--method", "underwater"])
-TIMING_ROUNDS = 2
+TIMING_ROUNDS = 3
 RANGE_BINS = [(0.0, 1.0), (1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 6.0)]
 FOULING_BINS = [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)]
 MATCH_PX = 4.0
@@ -159,7 +159,7 @@ def pct(part, whole):
 def row(name, found, false_pos, ms):
     n = len(found)
     hits = [e for _, e in found if e is not None]
-    cells = [name, pct(len(hits), n)]
+    cells = [name, f"{100.0 * len(hits) / n:.1f} % ({len(hits)})" if n else "–"]
     for lo, hi in RANGE_BINS:
         sel = [e for m, e in found if lo <= m["range_m"] < hi]
         cells.append(pct(sum(e is not None for e in sel), len(sel)))
