@@ -12,7 +12,7 @@
 use image::GrayImage;
 
 /// Bilinear grey level at `(x, y)`, `None` outside the image.
-fn sample(gray: &GrayImage, x: f64, y: f64) -> Option<f64> {
+pub(crate) fn sample(gray: &GrayImage, x: f64, y: f64) -> Option<f64> {
     let (w, h) = (gray.width() as usize, gray.height() as usize);
     if !(x >= 0.0 && y >= 0.0 && x <= (w - 1) as f64 && y <= (h - 1) as f64) {
         return None;

@@ -51,7 +51,7 @@ impl Default for FuseParams {
     }
 }
 
-fn centre(c: &[[f32; 2]; 4]) -> [f32; 2] {
+pub(crate) fn centre(c: &[[f32; 2]; 4]) -> [f32; 2] {
     let x = c.iter().map(|p| p[0]).sum::<f32>() / 4.0;
     let y = c.iter().map(|p| p[1]).sum::<f32>() / 4.0;
     [x, y]

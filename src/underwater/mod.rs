@@ -296,13 +296,7 @@ fn overlaps(a: &[[f32; 2]; 4], b: &[[f32; 2]; 4]) -> bool {
         }
         true
     };
-    let centre = |q: &[[f32; 2]; 4]| {
-        [
-            q.iter().map(|p| p[0]).sum::<f32>() / 4.0,
-            q.iter().map(|p| p[1]).sum::<f32>() / 4.0,
-        ]
-    };
-    inside(a, centre(b)) || inside(b, centre(a))
+    inside(a, fuse::centre(b)) || inside(b, fuse::centre(a))
 }
 
 /// The accepted places as markers.

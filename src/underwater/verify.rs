@@ -72,10 +72,6 @@ const SAMPLES: [f64; 3] = [0.25, 0.5, 0.75];
 pub fn cell_means(gray: &GrayImage, corners: &[[f32; 2]; 4], side: usize) -> Option<Vec<f64>> {
     let s = side as f32;
     let h = warp::perspective_transform([[0.0, 0.0], [s, 0.0], [s, s], [0.0, s]], *corners).ok()?;
-    let (w, ht) = (gray.width() as f64, gray.height() as f64);
-    let raw = gray.as_raw();
-    let stride = gray.width() as usize;
-    let at = |x: usize, y: usize| f64::from(raw[y * stride + x]);
     let mut out = Vec::with_capacity(side * side);
     for r in 0..side {
         for c in 0..side {
@@ -89,18 +85,7 @@ pub fn cell_means(gray: &GrayImage, corners: &[[f32; 2]; 4], side: usize) -> Opt
                     }
                     let x = (h[0] * u + h[1] * v + h[2]) / z;
                     let y = (h[3] * u + h[4] * v + h[5]) / z;
-                    if !(x >= 0.0 && y >= 0.0 && x <= w - 1.0 && y <= ht - 1.0) {
-                        return None;
-                    }
-                    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-                    let (x1, y1) = (
-                        (x0 + 1).min(stride - 1),
-                        (y0 + 1).min(raw.len() / stride - 1),
-                    );
-                    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-                    let top = at(x0, y0) * (1.0 - fx) + at(x1, y0) * fx;
-                    let bottom = at(x0, y1) * (1.0 - fx) + at(x1, y1) * fx;
-                    sum += top * (1.0 - fy) + bottom * fy;
+                    sum += super::edges::sample(gray, x, y)?;
                 }
             }
             out.push(sum / (SAMPLES.len() * SAMPLES.len()) as f64);
