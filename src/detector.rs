@@ -167,9 +167,10 @@ impl Detector {
     /// both polarities (OpenCV's inverted mode is not used: each polarity keeps its own outer
     /// outline), then fusion, votes and verification on `gray`.
     ///
-    /// Corners: with `CORNER_REFINE_SUBPIX` the fused corners are refined by cornerSubPix on
-    /// `gray` (the views are searched without refinement); otherwise each view refines as the
-    /// parameters say and the fused corners are their median.
+    /// Corners: the median of the views' outlines, refitted to the edges of `gray`
+    /// ([`underwater::edges`]); with `CORNER_REFINE_SUBPIX` cornerSubPix on `gray` follows (the
+    /// views are then searched without refinement), with `CORNER_REFINE_CONTOUR` the views refine
+    /// their own outlines before the median.
     pub fn detect_underwater(&self, gray: &GrayImage) -> Result<UnderwaterResult, Error> {
         if gray.width() == 0 || gray.height() == 0 {
             return Err(Error::InvalidArgument("the image is empty".into()));
