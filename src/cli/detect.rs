@@ -4,7 +4,7 @@
 
 use super::CliError;
 use super::batch::{self, BatchArgs, ItemOutput, Payload, WorkItem};
-use super::output::{AlternativePose, Detected, PoseRecord};
+use super::output::{AlternativePose, Detected, PoseRecord, RigRecord};
 use seamark::annotate::{AxesPoints, gray_to_rgb};
 use seamark::pose::{self, Camera, ExifIntrinsics, ImageSizeCheck, PoseMethod};
 use seamark::{
@@ -121,6 +121,15 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = PoseArg::Ippe)]
     pose: PoseArg,
 
+    /// A rig file (JSON or YAML): the markers fixed on one structure, with their corners in the
+    /// structure's frame (`{"markers": [{"id": 3, "corners": [[x, y, z] x4]}, ...]}`) or an
+    /// OpenCV grid board (`{"grid": {"markers_x": 5, "markers_y": 7, "marker_length": 0.04,
+    /// "separation": 0.01, "first_id": 0}}`). Each record gets `rig`: the structure's pose from
+    /// all its detected markers together (OpenCV's matchImagePoints + SOLVEPNP_ITERATIVE), or
+    /// null. Needs --camera (or EXIF intrinsics); --marker-length is then optional.
+    #[arg(long, value_name = "FILE")]
+    rig: Option<PathBuf>,
+
     #[command(flatten)]
     batch: BatchArgs,
 }
@@ -132,12 +141,15 @@ Output (JSON lines, one object per image or video frame):
 Corners follow OpenCV: pixel centres at integer coordinates; the marker's top-left, top-right,
 bottom-right, bottom-left. A pose has rvec, tvec (metres), quaternion [w, x, y, z], distance,
 reprojection_error (px) and, for IPPE, the alternative solution and ambiguity (best error / other).
+With --rig, \"rig\": {\"rvec\", \"tvec\", \"quaternion\", \"distance\", \"markers\": [ids used],
+\"reprojection_error\"}: rig frame -> camera frame, the rig file's unit; null if no rig marker is seen.
 A bad input gives one record with \"error\" and processing goes on; the exit status is then 2.
 
 Examples:
   seamark detect --dict 4x4_50 --method iterative samples/
   ffmpeg -i dive.mp4 -f yuv4mpegpipe - | seamark detect --dict 4x4_50 --method clahe -
-  seamark detect --dict 6x6_250 --refine subpix --camera cam.yml --marker-length 0.15 --format csv img/";
+  seamark detect --dict 6x6_250 --refine subpix --camera cam.yml --marker-length 0.15 --format csv img/
+  seamark detect --dict 4x4_50 --camera cam.yml --rig station.json dive.y4m";
 
 /// Where poses get their intrinsics.
 enum Intrinsics {
@@ -190,20 +202,37 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         PoseArg::Ippe => PoseMethod::Ippe,
         PoseArg::Iterative => PoseMethod::Iterative,
     };
-    let intrinsics = match (&args.camera, args.marker_length) {
-        (Some(_), None) => {
+    let rig = match &args.rig {
+        None => None,
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
+            let rig = pose::parse_rig_file(&text, &path.display().to_string())?;
+            check_rig_dictionary(&rig, &dictionary, &path.display().to_string())?;
+            if args.batch.format == batch::Format::Csv {
+                return Err(CliError::Message(
+                    "--rig writes the rig pose into JSON lines records; use --format jsonl".into(),
+                ));
+            }
+            Some(rig)
+        }
+    };
+    let wants_pose = args.marker_length.is_some() || rig.is_some();
+    let intrinsics = match (&args.camera, wants_pose) {
+        (Some(_), false) => {
             return Err(CliError::Message(
-                "--camera needs --marker-length (the marker's side in metres) to compute poses"
+                "--camera needs --marker-length (the marker's side in metres) or --rig to compute \
+                 poses"
                     .into(),
             ));
         }
-        (Some(path), Some(_)) => {
+        (Some(path), true) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
             Intrinsics::File(pose::parse_camera_file(&text, &path.display().to_string())?)
         }
-        (None, Some(_)) => Intrinsics::Exif,
-        (None, None) => Intrinsics::None,
+        (None, true) => Intrinsics::Exif,
+        (None, false) => Intrinsics::None,
     };
     if let Some(l) = args.marker_length
         && !(l.is_finite() && l > 0.0)
@@ -213,7 +242,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         )));
     }
     let marker_length = args.marker_length.unwrap_or(0.0);
-    let options = args.batch.options(!matches!(intrinsics, Intrinsics::None));
+    let options = args.batch.options(args.marker_length.is_some());
+    let dictionary_name = dictionary.name();
 
     let code = batch::run_batch(&args.batch.paths, &options, |item: WorkItem| {
         let (gray, capture_time, bytes) = match item.payload {
@@ -227,7 +257,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         };
         let detection = detector.detect(&gray).map_err(|e| e.to_string())?;
         let (w, h) = (gray.width(), gray.height());
-        let mut d = Detected::from_detection(w, h, method.name(), &detection);
+        let mut d = Detected::from_detection(w, h, method.name(), dictionary_name, &detection);
         d.capture_time = capture_time;
         let camera = match &intrinsics {
             Intrinsics::None => None,
@@ -271,7 +301,35 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 },
             },
         };
-        if let Some(camera) = &camera {
+        if let Some(rig) = &rig {
+            d.rig = Some(camera.as_ref().and_then(|camera| {
+                let seen: Vec<(u32, [[f32; 2]; 4])> = detection
+                    .markers
+                    .iter()
+                    .map(|m| (m.id, m.corners))
+                    .collect();
+                match pose::rig_pose(camera, rig, &seen) {
+                    Ok(Some(p)) => {
+                        let best = p.solution.pose;
+                        Some(Box::new(RigRecord {
+                            rvec: best.rvec,
+                            tvec: best.tvec,
+                            quaternion: best.quaternion(),
+                            distance: best.distance(),
+                            markers: p.markers,
+                            reprojection_error: p.solution.reprojection_error,
+                        }))
+                    }
+                    Ok(None) => None,
+                    Err(e) => {
+                        d.warnings
+                            .push(format!("rig pose failed: {}", error_text(&e)));
+                        None
+                    }
+                }
+            }));
+        }
+        if let Some(camera) = camera.as_ref().filter(|_| args.marker_length.is_some()) {
             for (record, marker) in d.markers.iter_mut().zip(&detection.markers) {
                 match pose::marker_pose(camera, marker_length, &marker.corners, pose_method) {
                     Ok(p) => {
@@ -314,6 +372,35 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         })
     });
     Ok(code)
+}
+
+/// A rig whose file names a dictionary must match `--dict`, and its ids must exist in it.
+fn check_rig_dictionary(
+    rig: &pose::Rig,
+    dictionary: &PredefinedDictionary,
+    name: &str,
+) -> Result<(), CliError> {
+    if let Some(named) = rig.dictionary() {
+        let theirs = PredefinedDictionary::from_name(named)
+            .map_err(|e| CliError::Message(format!("{name}: field `dictionary`: {e}")))?;
+        if theirs != *dictionary {
+            return Err(CliError::Message(format!(
+                "{name}: the rig's markers are from {}, but --dict is {}",
+                theirs.name(),
+                dictionary.name()
+            )));
+        }
+    }
+    let size = dictionary.get().len();
+    if rig.max_id() as usize >= size {
+        return Err(CliError::Message(format!(
+            "{name}: marker id {} is not in {} (ids 0 to {})",
+            rig.max_id(),
+            dictionary.name(),
+            size - 1
+        )));
+    }
+    Ok(())
 }
 
 fn error_text(e: &seamark::Error) -> String {

@@ -4,12 +4,16 @@
 //! ```text
 //! {"path": "dive.y4m", "frame": 12, "time_s": 0.4004,            // frame/time_s null for stills
 //!  "capture_time": "2024:05:01 10:22:33",                         // only if EXIF has it
-//!  "width": 1920, "height": 1080, "method": "iterative", "threshold": 60,   // null unless iterative
+//!  "width": 1920, "height": 1080, "method": "iterative", "dictionary": "DICT_4X4_50",
+//!  "threshold": 60,                                               // null unless iterative
 //!  "markers": [{"id": 23, "corners": [[x, y], [x, y], [x, y], [x, y]],
 //!               "pose": {"rvec": [..], "tvec": [..], "quaternion": [w, x, y, z], "distance": d,
 //!                        "reprojection_error": e,
 //!                        "alternative": {"rvec": [..], "tvec": [..], "reprojection_error": e2},
 //!                        "ambiguity": r}}],                       // pose only with a camera
+//!  "rig": {"rvec": [..], "tvec": [..], "quaternion": [w, x, y, z], "distance": d,
+//!          "markers": [ids used], "reprojection_error": e},       // only with --rig; null if
+//!                                                                 // no rig marker is seen
 //!  "intrinsics": "exif",                                          // only if set by the work
 //!  "warnings": ["..."],                                           // only if any
 //!  "elapsed_ms": 12.345}
@@ -69,6 +73,23 @@ pub struct PoseRecord {
     pub ambiguity: Option<f64>,
 }
 
+/// The pose of a rig (`--rig`) from all its detected markers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RigRecord {
+    /// Rodrigues rotation vector (camera ← rig), OpenCV's convention.
+    pub rvec: [f64; 3],
+    /// The rig origin in camera coordinates (the rig file's unit).
+    pub tvec: [f64; 3],
+    /// The rotation as a unit quaternion `[w, x, y, z]`.
+    pub quaternion: [f64; 4],
+    /// `|tvec|`.
+    pub distance: f64,
+    /// The ids of the detections used, in detection order.
+    pub markers: Vec<u32>,
+    /// RMS reprojection error over every used corner, in pixels.
+    pub reprojection_error: f64,
+}
+
 /// One detected marker in the output.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MarkerRecord {
@@ -102,12 +123,17 @@ pub struct Detected {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// `none`, `clahe`, `normalize` or `iterative`.
+    /// `none`, `clahe`, `normalize`, `iterative` or `underwater`.
     pub method: String,
+    /// The dictionary's OpenCV name (`DICT_4X4_50`).
+    pub dictionary: String,
     /// The iterative method's chosen threshold.
     pub threshold: Option<u8>,
     /// Markers in the detector's order.
     pub markers: Vec<MarkerRecord>,
+    /// With `--rig`: the rig's pose (`Some(None)`: no rig marker seen, or no pose); `None`
+    /// without `--rig` (the field is then not written).
+    pub rig: Option<Option<Box<RigRecord>>>,
     /// EXIF DateTimeOriginal of a still, as EXIF writes it.
     pub capture_time: Option<String>,
     /// Where the camera intrinsics came from when not from a file (e.g. `"exif"`).
@@ -120,11 +146,18 @@ pub struct Detected {
 
 impl Detected {
     /// The content for a detection result (markers without poses).
-    pub fn from_detection(width: u32, height: u32, method: &str, d: &Detection) -> Self {
+    pub fn from_detection(
+        width: u32,
+        height: u32,
+        method: &str,
+        dictionary: &str,
+        d: &Detection,
+    ) -> Self {
         Detected {
             width,
             height,
             method: method.to_string(),
+            dictionary: dictionary.to_string(),
             threshold: d.threshold,
             markers: d.markers.iter().map(MarkerRecord::from).collect(),
             ..Detected::default()
@@ -192,8 +225,12 @@ impl Serialize for Record {
                 m.serialize_entry("width", &d.width)?;
                 m.serialize_entry("height", &d.height)?;
                 m.serialize_entry("method", &d.method)?;
+                m.serialize_entry("dictionary", &d.dictionary)?;
                 m.serialize_entry("threshold", &d.threshold)?;
                 m.serialize_entry("markers", &d.markers)?;
+                if let Some(rig) = &d.rig {
+                    m.serialize_entry("rig", rig)?;
+                }
                 if let Some(i) = &d.intrinsics {
                     m.serialize_entry("intrinsics", i)?;
                 }
@@ -380,6 +417,7 @@ mod tests {
                 width: 640,
                 height: 480,
                 method: "iterative".into(),
+                dictionary: "DICT_4X4_50".into(),
                 threshold: Some(60),
                 markers,
                 capture_time: Some("2024:05:01 10:22:33".into()),
@@ -402,7 +440,7 @@ mod tests {
         let line = json(&still(vec![m, marker(4, 7.0)]));
         assert!(line.ends_with("}\n") && !line[..line.len() - 1].contains('\n'));
         assert!(line.starts_with(
-            r#"{"path":"shots/a,b.png","frame":null,"time_s":null,"capture_time":"2024:05:01 10:22:33","width":640,"height":480,"method":"iterative","threshold":60,"markers":[{"id":23,"corners":[[100.0,1.5],[110.25,1.5],[110.25,11.0],[100.0,11.0]],"pose":{"rvec":[0.1,-0.2,3.0],"#
+            r#"{"path":"shots/a,b.png","frame":null,"time_s":null,"capture_time":"2024:05:01 10:22:33","width":640,"height":480,"method":"iterative","dictionary":"DICT_4X4_50","threshold":60,"markers":[{"id":23,"corners":[[100.0,1.5],[110.25,1.5],[110.25,11.0],[100.0,11.0]],"pose":{"rvec":[0.1,-0.2,3.0],"#
         ), "{line}");
         let v: Value = serde_json::from_str(&line).unwrap();
         assert_eq!(v["elapsed_ms"], 12.346);
@@ -411,6 +449,25 @@ mod tests {
             0.062
         );
         assert_eq!(v["markers"][0]["pose"]["ambiguity"], 0.5);
+        assert!(v.get("rig").is_none(), "no rig field without --rig");
+        let mut with_rig = still(vec![]);
+        if let Outcome::Detected(d) = &mut with_rig.outcome {
+            d.rig = Some(None);
+        }
+        assert!(json(&with_rig).contains(r#""markers":[],"rig":null,"elapsed_ms""#));
+        if let Outcome::Detected(d) = &mut with_rig.outcome {
+            d.rig = Some(Some(Box::new(RigRecord {
+                rvec: [0.1, 0.2, 0.3],
+                tvec: [0.0, 0.0, 2.0],
+                quaternion: [1.0, 0.0, 0.0, 0.0],
+                distance: 2.0,
+                markers: vec![3, 7],
+                reprojection_error: 0.25,
+            })));
+        }
+        assert!(json(&with_rig).contains(
+            r#""rig":{"rvec":[0.1,0.2,0.3],"tvec":[0.0,0.0,2.0],"quaternion":[1.0,0.0,0.0,0.0],"distance":2.0,"markers":[3,7],"reprojection_error":0.25}"#
+        ));
         assert_eq!(v["markers"][0]["pose"]["quaternion"][2], -0.5);
         assert!(v["markers"][1].get("pose").is_none());
         assert!(v.get("warnings").is_none() && v.get("intrinsics").is_none());
@@ -433,6 +490,7 @@ mod tests {
             3,
             2,
             "none",
+            "DICT_4X4_50",
             &Detection {
                 markers: vec![Marker {
                     id: 1,

@@ -10,6 +10,8 @@
 //! - [`camera`]: the pinhole camera with OpenCV's distortion, `projectPoints`, `undistortPoints`.
 //! - [`rotation`]: Rodrigues vectors, matrices, quaternions, and the axis conventions (with a
 //!   diagram).
+//! - [`rig`]: the pose of a structure carrying several markers (`Board::matchImagePoints` +
+//!   `SOLVEPNP_ITERATIVE`), grid boards and rig files.
 //! - [`camera_file`]: OpenCV `FileStorage` YAML / JSON and ROS `camera_info` files, and intrinsics
 //!   from EXIF.
 //!
@@ -20,6 +22,7 @@ pub mod camera_file;
 pub mod ippe;
 pub mod marker;
 pub mod pnp;
+pub mod rig;
 pub mod rotation;
 
 pub use camera::{Camera, Distortion, ImagePoint, ImageSizeCheck, IntrinsicsSource};
@@ -27,6 +30,7 @@ pub use camera_file::{ExifIntrinsics, intrinsics_from_exif, parse_camera_file};
 pub use ippe::{IppeSolution, solve_ippe, solve_ippe_square, square_object_points};
 pub use marker::{MarkerPose, PoseMethod, axes_points, marker_pose};
 pub use pnp::{refine_gauss_newton, solve_pnp_iterative, solve_pnp_refine};
+pub use rig::{Rig, RigMarker, RigPose, parse_rig_file, rig_pose};
 
 use rotation::{Mat3, mat_vec, quaternion_from_matrix, rodrigues_to_matrix, transpose};
 

@@ -87,6 +87,7 @@ class Rule:
 
 SOLUTIONS = "{ippe,ippe_square,iterative,iterative_guess}"
 POSE = "tests/fixtures/golden/pose/*.json"
+RIG = "tests/fixtures/golden/rig/*.json"
 SUBPIX_WHY = "cornerSubPix: IPP's getRectSubPix sampler, per IPP CPU path"
 CONTOUR_WHY = "contour line fit: cv::gemm -> OpenBLAS sgemm, whose summation order is per kernel"
 PNP_WHY = "solvePnP: OpenCV's dispatched matrix code and OpenBLAS, and inputs that moved"
@@ -119,6 +120,10 @@ RULES = [
     Rule("object point inputs", POSE, "*/object_points", "rel", 1e-12, NUMPY_WHY),
     Rule("projected case inputs", POSE, "*/image_points", "rel", 1e-12,
          "cv2.projectPoints of the moved object points"),
+    Rule("rig pose rotation matrices", RIG, "cases/*/opencv/rotation", "abs", 1e-8, PNP_WHY),
+    Rule("rig pose rvec / tvec", RIG, "cases/*/opencv/{rvec,tvec}", "rel", 1e-8, PNP_WHY),
+    Rule("rig pose reprojection errors (px)", RIG, "cases/*/opencv/reprojection_error", "abs", 1e-8, PNP_WHY),
+    Rule("rig case truth", RIG, "cases/*/truth/{rvec,tvec}", "rel", 1e-12, NUMPY_WHY),
 ]
 
 

@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, refine, samples
+from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, refine, rig, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -15,6 +15,7 @@ STAGES = {
     "random_images": random_images.export,
     "detect": detect.export,
     "pose": pose.export,
+    "rig": rig.export,
     "refine": refine.export,
     "contours": contours.export,
     "bits": bits.export,
