@@ -43,6 +43,8 @@ pub mod pose;
 pub mod preprocess;
 pub mod pyramid;
 pub mod refine;
+#[cfg(feature = "report")]
+pub mod report;
 mod simd;
 pub mod simulate;
 pub mod underwater;

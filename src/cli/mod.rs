@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod detect;
 mod dictionaries;
 mod preprocess;
+mod report;
 mod simulate;
 
 // The batch machinery behind `seamark detect` (issue 6).
@@ -46,6 +47,10 @@ enum Command {
     /// backscatter, spotlight, fouling, blur, snow, noise, compression) with ground truth:
     /// seamark simulate --seed N --count K [OPTIONS] OUT_DIR.
     Simulate(simulate::Args),
+    /// Tables, figures and an HTML page from `seamark detect` records: detection percentage per
+    /// marker, dataset, method and range, time per method, the rig pose over the frames:
+    /// seamark report [--truth FILE] [--frames FILE] --out DIR INPUT.jsonl...
+    Report(report::Args),
 }
 
 /// A failure the CLI reports on stderr before exiting with status 2.
@@ -86,6 +91,7 @@ pub fn run() -> ExitCode {
         Command::Dictionaries(args) => dictionaries::run(args),
         Command::Preprocess(args) => preprocess::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Report(args) => report::run(args),
     };
     match result {
         Ok(code) => code,
