@@ -16,7 +16,9 @@ Case sets
   face (each face its own homography, composited by mask) and detected the same way.
 - `real/NAME`: the real ChArUco photographs of opencv_contrib among the fixtures, with the board's
   marker layout (`CharucoBoard((5, 7), 0.04, 0.02)`; it fits these photos to about 1.5 px) as an
-  explicit planar rig, and OpenCV's detections from golden/detect.
+  explicit planar rig, and OpenCV's detections from golden/detect; `real/NAME/folded`: the same
+  detections with that layout folded by 12 degrees (a non-planar rig: the DLT branch on real
+  corners).
 - `points/NN`: rigs projected with `cv2.projectPoints` (random cameras with 0/5/8 distortion
   coefficients, pixel noise), planar custom rigs, grids and non-planar rigs, detections in random
   order with markers missing, markers not in the rig and a repeated detection.
@@ -241,6 +243,15 @@ def real_cases():
     dict_name = "DICT_6X6_250"
     charuco = cv2.aruco.CharucoBoard((5, 7), 0.04, 0.02, dictionary(dict_name))
     board = cv2.aruco.Board(charuco.getObjPoints(), dictionary(dict_name), charuco.getIds())
+    fold = rot([0.0, math.radians(12.0), 0.0])
+    hinge = np.array([0.1, 0.0, 0.0])
+    folded_points = []
+    for c in charuco.getObjPoints():
+        c = np.asarray(c, np.float64).reshape(4, 3)
+        if c[:, 0].min() >= hinge[0]:
+            c = (fold @ (c - hinge).T).T + hinge
+        folded_points.append(c.astype(np.float32))
+    folded = cv2.aruco.Board(folded_points, dictionary(dict_name), charuco.getIds())
     cases = []
     for name in names:
         if not (name.startswith("real_opencv_contrib_img_") or name == "real_opencv_contrib_chocclusion_original"):
@@ -252,6 +263,13 @@ def real_cases():
                "cx": (w - 1) / 2.0, "cy": (h - 1) / 2.0, "dist": [-0.05, 0.01, 0.0, 0.0, 0.0]}
         s = det["sets"]["default"]
         rec = board_case(f"real/{name}", cam, board, explicit_spec(board), dict_name, s["ids"], s["corners"])
+        rec["image"] = f"images/{name}"
+        cases.append(rec)
+        # The same real detections with a non-planar rig: the board folded by 12 degrees about
+        # the line x = 0.1 m (markers right of it tilted out of the plane), so SOLVEPNP_ITERATIVE
+        # takes its DLT branch on real corners.
+        rec = board_case(f"real/{name}/folded", cam, folded, explicit_spec(folded), dict_name, s["ids"],
+                         s["corners"])
         rec["image"] = f"images/{name}"
         cases.append(rec)
     return cases
