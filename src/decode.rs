@@ -206,6 +206,13 @@ pub fn decode_with(bytes: &[u8], params: &DecodeParams) -> Result<Decoded, Error
             ));
         }
     };
+    if format == Format::Tiff && !cfg!(feature = "tiff") {
+        return Err(Error::Decode(
+            "TIFF decoding is not built into this seamark (the browser demo leaves it out for \
+             size; the command line has it)"
+                .into(),
+        ));
+    }
     // The decoders are not expected to panic; should one do so on hostile input, it is reported
     // as a decoding error rather than taking the caller down.
     let decoded = std::panic::catch_unwind(|| decode_pixels(bytes, format))

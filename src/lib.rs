@@ -42,6 +42,8 @@ pub mod polygon;
 pub mod pose;
 pub mod preprocess;
 pub mod pyramid;
+#[cfg(feature = "records")]
+pub mod record;
 pub mod refine;
 #[cfg(feature = "report")]
 pub mod report;

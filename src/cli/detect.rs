@@ -4,7 +4,7 @@
 
 use super::CliError;
 use super::batch::{self, BatchArgs, ItemOutput, Payload, WorkItem};
-use super::output::{AlternativePose, Detected, PoseRecord, RigRecord};
+use super::output::{Detected, PoseRecord, RigRecord};
 use seamark::annotate::{AxesPoints, gray_to_rgb};
 use seamark::pose::{self, Camera, ExifIntrinsics, ImageSizeCheck, PoseMethod};
 use seamark::{
@@ -136,7 +136,7 @@ pub struct Args {
 
 const AFTER_HELP: &str = "\
 Output (JSON lines, one object per image or video frame):
-  {\"path\": ..., \"frame\": k, \"time_s\": t, \"width\": W, \"height\": H, \"method\": ..., \"threshold\": t|null,
+  {\"path\": ..., \"frame\": k, \"time_s\": t, \"width\": W, \"height\": H, \"method\": ..., \"dictionary\": ..., \"threshold\": t|null,
    \"markers\": [{\"id\": 23, \"corners\": [[x, y] x4], \"pose\": {...}}], \"elapsed_ms\": ...}
 Corners follow OpenCV: pixel centres at integer coordinates; the marker's top-left, top-right,
 bottom-right, bottom-left. A pose has rvec, tvec (metres), quaternion [w, x, y, z], distance,
@@ -309,17 +309,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                     .map(|m| (m.id, m.corners))
                     .collect();
                 match pose::rig_pose(camera, rig, &seen) {
-                    Ok(Some(p)) => {
-                        let best = p.solution.pose;
-                        Some(Box::new(RigRecord {
-                            rvec: best.rvec,
-                            tvec: best.tvec,
-                            quaternion: best.quaternion(),
-                            distance: best.distance(),
-                            markers: p.markers,
-                            reprojection_error: p.solution.reprojection_error,
-                        }))
-                    }
+                    Ok(Some(p)) => Some(Box::new(RigRecord::from_rig_pose(&p))),
                     Ok(None) => None,
                     Err(e) => {
                         d.warnings
@@ -334,19 +324,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 match pose::marker_pose(camera, marker_length, &marker.corners, pose_method) {
                     Ok(p) => {
                         let best = p.solution.pose;
-                        record.pose = Some(PoseRecord {
-                            rvec: best.rvec,
-                            tvec: best.tvec,
-                            quaternion: best.quaternion(),
-                            distance: best.distance(),
-                            reprojection_error: p.solution.reprojection_error,
-                            alternative: p.alternative.map(|a| AlternativePose {
-                                rvec: a.pose.rvec,
-                                tvec: a.pose.tvec,
-                                reprojection_error: a.reprojection_error,
-                            }),
-                            ambiguity: p.ambiguity,
-                        });
+                        record.pose = Some(PoseRecord::from_marker_pose(&p));
                         if item.annotate {
                             let a = pose::axes_points(camera, &best, marker_length);
                             let f = |p: [f64; 2]| [p[0] as f32, p[1] as f32];

@@ -35,86 +35,12 @@
 //! are empty cells. Fields are quoted as RFC 4180 asks (only when they contain `,`, `"` or a
 //! line break).
 
-use seamark::annotate::AxesPoints;
-use seamark::detection::{Detection, Marker};
+use seamark::detection::Detection;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 use std::io::{self, Write};
 
-/// The second solution of an ambiguous pose (IPPE).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AlternativePose {
-    /// Rodrigues rotation vector (camera ← marker).
-    pub rvec: [f64; 3],
-    /// Translation in the marker length's unit.
-    pub tvec: [f64; 3],
-    /// RMS reprojection error in pixels.
-    pub reprojection_error: f64,
-}
-
-/// A marker's pose (issue 5), as the pose module computes it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PoseRecord {
-    /// Rodrigues rotation vector (camera ← marker), OpenCV's convention.
-    pub rvec: [f64; 3],
-    /// Translation of the marker centre in camera coordinates.
-    pub tvec: [f64; 3],
-    /// The rotation as a unit quaternion `[w, x, y, z]`.
-    pub quaternion: [f64; 4],
-    /// `|tvec|`.
-    pub distance: f64,
-    /// RMS reprojection error in pixels.
-    pub reprojection_error: f64,
-    /// IPPE's other solution.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub alternative: Option<AlternativePose>,
-    /// `reprojection_error / alternative.reprojection_error` (IPPE).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub ambiguity: Option<f64>,
-}
-
-/// The pose of a rig (`--rig`) from all its detected markers.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RigRecord {
-    /// Rodrigues rotation vector (camera ← rig), OpenCV's convention.
-    pub rvec: [f64; 3],
-    /// The rig origin in camera coordinates (the rig file's unit).
-    pub tvec: [f64; 3],
-    /// The rotation as a unit quaternion `[w, x, y, z]`.
-    pub quaternion: [f64; 4],
-    /// `|tvec|`.
-    pub distance: f64,
-    /// The ids of the detections used, in detection order.
-    pub markers: Vec<u32>,
-    /// RMS reprojection error over every used corner, in pixels.
-    pub reprojection_error: f64,
-}
-
-/// One detected marker in the output.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MarkerRecord {
-    /// Dictionary id.
-    pub id: u32,
-    /// Corners in OpenCV's order and convention.
-    pub corners: [[f32; 2]; 4],
-    /// Pose, when a camera is given and the pose was computed.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub pose: Option<PoseRecord>,
-    /// The pose's axes projected into the image, for `--annotate` (not written to the output).
-    #[serde(skip)]
-    pub axes: Option<AxesPoints>,
-}
-
-impl From<&Marker> for MarkerRecord {
-    fn from(m: &Marker) -> Self {
-        MarkerRecord {
-            id: m.id,
-            corners: m.corners,
-            pose: None,
-            axes: None,
-        }
-    }
-}
+pub use seamark::record::{MarkerRecord, PoseRecord, RigRecord};
 
 /// A successfully processed item's content.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -376,6 +302,8 @@ impl CsvWriter {
 mod tests {
     use super::*;
     use crate::cli::testutil::splitmix64;
+    use seamark::detection::Marker;
+    use seamark::record::AlternativePose;
     use serde_json::Value;
 
     fn marker(id: u32, base: f32) -> MarkerRecord {

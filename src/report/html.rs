@@ -70,7 +70,13 @@ fn table(out: &mut String, header: &[&str], rows: impl IntoIterator<Item = Vec<S
     for r in rows {
         out.push_str("<tr>");
         for c in r {
-            let _ = write!(out, "<td>{}</td>", escape(&c));
+            // Numbers (and "75.0 (3/4)") align right, text left.
+            let numeric = c
+                .split_whitespace()
+                .next()
+                .is_some_and(|w| w == "–" || w.parse::<f64>().is_ok());
+            let class = if numeric { " class=\"n\"" } else { "" };
+            let _ = write!(out, "<td{class}>{}</td>", escape(&c));
         }
         out.push_str("</tr>");
     }
@@ -79,8 +85,8 @@ fn table(out: &mut String, header: &[&str], rows: impl IntoIterator<Item = Vec<S
 
 const STYLE: &str = "body{font-family:system-ui,-apple-system,'DejaVu Sans',sans-serif;max-width:1040px;margin:2em auto;padding:0 1em;color:#111;line-height:1.45}\
 h1{font-size:1.6em}h2{font-size:1.25em;margin-top:2em;border-bottom:1px solid #ccc}\
-table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}th,td{border:1px solid #bbb;padding:0.2em 0.55em;text-align:right}\
-th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}figure{margin:1.2em 0}\
+table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}th,td{border:1px solid #bbb;padding:0.2em 0.55em;text-align:left}\
+th{background:#f0f0f0}td.n{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1.2em 0}\
 figure svg{max-width:100%;height:auto}figcaption{font-size:0.9em;color:#444}code{background:#f4f4f4;padding:0 0.2em}";
 
 /// The page. `svgs`: (file stem, title, SVG text) of each figure.
