@@ -7,34 +7,18 @@
 //! same measures); projected and undistorted points within 1e-6 px. Every case is checked; the
 //! worst differences are printed (`cargo test --test pose_parity -- --nocapture`).
 
+mod common;
+
 use seamark::pose::rotation::{
     Mat3, matrix_to_rodrigues, rodrigues_to_matrix, rodrigues_to_matrix_with_jacobian,
 };
 use seamark::pose::{
-    Camera, Distortion, IppeSolution, Pose, PoseSolution, solve_ippe, solve_ippe_square,
-    solve_pnp_iterative, solve_pnp_refine,
+    IppeSolution, Pose, PoseSolution, solve_ippe, solve_ippe_square, solve_pnp_iterative,
+    solve_pnp_refine,
 };
 use serde::Deserialize;
 
-#[derive(Deserialize, Clone)]
-struct Cam {
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
-    dist: Vec<f64>,
-    width: u32,
-    height: u32,
-}
-
-impl Cam {
-    fn camera(&self) -> Camera {
-        Camera::new(self.fx, self.fy, self.cx, self.cy)
-            .unwrap()
-            .with_distortion(Distortion::new(&self.dist).unwrap())
-            .with_image_size(self.width, self.height)
-    }
-}
+use common::OracleCamera as Cam;
 
 #[derive(Deserialize, Clone)]
 struct Sol {

@@ -10,52 +10,34 @@
 
 mod common;
 
-use seamark::pose::{Camera, Distortion, parse_rig_file, rig_pose};
+use seamark::pose::{parse_rig_file, rig_pose};
 use seamark::{Detector, DetectorParameters, PredefinedDictionary};
 use serde::Deserialize;
 use serde_json::Value;
 use std::process::Command;
 
-#[derive(Deserialize)]
-struct Cam {
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
-    dist: Vec<f64>,
-    width: u32,
-    height: u32,
-}
+use common::OracleCamera as Cam;
 
-impl Cam {
-    fn camera(&self) -> Camera {
-        Camera::new(self.fx, self.fy, self.cx, self.cy)
-            .unwrap()
-            .with_distortion(Distortion::new(&self.dist).unwrap())
-            .with_image_size(self.width, self.height)
+/// The camera as an OpenCV FileStorage YAML file.
+fn camera_yaml(c: &Cam) -> String {
+    let mut d = c.dist.clone();
+    if d.is_empty() {
+        d = vec![0.0; 5];
     }
-
-    /// The camera as an OpenCV FileStorage YAML file.
-    fn yaml(&self) -> String {
-        let mut d = self.dist.clone();
-        if d.is_empty() {
-            d = vec![0.0; 5];
-        }
-        let list = |v: &[f64]| {
-            v.iter()
-                .map(|x| format!("{x:e}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        format!(
-            "%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: {}\n   dt: d\n   data: [ {} ]\n",
-            self.width,
-            self.height,
-            list(&[self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]),
-            d.len(),
-            list(&d)
-        )
-    }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: {}\n   dt: d\n   data: [ {} ]\n",
+        c.width,
+        c.height,
+        list(&[c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0]),
+        d.len(),
+        list(&d)
+    )
 }
 
 #[derive(Deserialize)]
@@ -212,7 +194,7 @@ fn detect_rig_writes_opencvs_pose_into_each_record() {
         .step_by(3)
     {
         let cam = dir.join("cam.yml");
-        std::fs::write(&cam, case.camera.yaml()).unwrap();
+        std::fs::write(&cam, camera_yaml(&case.camera)).unwrap();
         let rig = dir.join("rig.json");
         std::fs::write(&rig, case.rig.to_string()).unwrap();
         let image = common::root()
@@ -261,7 +243,7 @@ fn detect_rig_rejects_bad_rigs_and_reports_null_without_rig_markers() {
         .find(|c| c.name == "render/grid_00")
         .unwrap();
     let cam = dir.join("cam.yml");
-    std::fs::write(&cam, case.camera.yaml()).unwrap();
+    std::fs::write(&cam, camera_yaml(&case.camera)).unwrap();
     let image = common::root()
         .join("tests/fixtures")
         .join(case.image.as_ref().unwrap());

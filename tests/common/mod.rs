@@ -142,3 +142,25 @@ pub fn opencv_gray(f: &Fixture) -> image::GrayImage {
     );
     img
 }
+
+/// A camera as the oracle writes it in its pose and rig goldens.
+#[derive(Debug, Clone, Deserialize)]
+pub struct OracleCamera {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub dist: Vec<f64>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl OracleCamera {
+    /// The camera model, with its distortion and image size.
+    pub fn camera(&self) -> seamark::pose::Camera {
+        seamark::pose::Camera::new(self.fx, self.fy, self.cx, self.cy)
+            .unwrap()
+            .with_distortion(seamark::pose::Distortion::new(&self.dist).unwrap())
+            .with_image_size(self.width, self.height)
+    }
+}
