@@ -16,8 +16,9 @@
 //! (`{fx, fy, cx, cy, dist: [k1, k2, p1, p2, k3, …]}`) with `marker_length` (metres) for
 //! poses (IPPE, as `seamark detect --marker-length`).
 //!
-//! Our code has no `unsafe`; the glue `#[wasm_bindgen]` generates does (it is the FFI).
-#![deny(unsafe_code)]
+//! `forbid(unsafe_code)` holds here, macro expansions included; the FFI's `unsafe` lives in the
+//! `wasm-bindgen` crate.
+#![forbid(unsafe_code)]
 
 use seamark::pose::{self, Camera, Distortion, PoseMethod};
 use seamark::preprocess::methods::{
