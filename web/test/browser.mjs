@@ -1,7 +1,8 @@
 // The demo page in real Chromium (Debian's, driven by playwright-core): fixture images loaded
 // through the page's own file input for every method must give the native detector's record
-// (bit-identical corners); a bad file shows `error:` and the page keeps working; a screenshot is
-// saved; the time of a 1280x720 detection is compared with the native single-thread time.
+// (bit-identical corners); a bad file shows `error:` and the page keeps working; the camera loop
+// runs on a fake device; the page reloads and detects offline; a screenshot is saved; the time of
+// a 1280x720 detection is compared with the native single-thread time.
 // Usage: node web/test/browser.mjs (after web/build.sh). SEAMARK_BIN: the native binary
 // (default target/release/seamark); CHROMIUM: the browser (default /usr/bin/chromium);
 // SCREENSHOT: where to save the screenshot (default web/dist/screenshot.png).
@@ -119,6 +120,19 @@ try {
   await page.click('#camera');
   assert.equal(await page.textContent('#camera'), 'Start camera');
   console.log(`camera: ${fps} on Chromium's fake device playing samples/clip.y4m, markers ${liveIds}`);
+  checks += 1;
+
+  // Offline once loaded: with the network gone, a reload comes from the service worker's cache
+  // and detection still works.
+  await page.evaluate(() => navigator.serviceWorker.ready.then(() => true));
+  await page.reload();
+  await page.waitForFunction(() => navigator.serviceWorker.controller !== null, null, { timeout: 30000 });
+  await context.setOffline(true);
+  await page.reload();
+  await page.waitForFunction(() => document.getElementById('status').textContent === 'ready', null, { timeout: 60000 });
+  const offline = await detectIn(path.join(top, cases[0][0]), '4x4_50', 'iterative', true);
+  assert.equal(offline.status, 'done', 'detection offline');
+  await context.setOffline(false);
   checks += 1;
 
   await detectIn(path.join(top, cases[0][0]), '4x4_50', 'underwater', false);
