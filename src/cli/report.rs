@@ -20,7 +20,8 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
 
-    /// The truth.json of `seamark simulate`: then each marker counts only in the frames where
+    /// The truth.json of `seamark simulate` (or the bundled samples/truth.json): then each
+    /// marker counts only in the frames where
     /// it is present, and ranges come from the truth. `NAME=FILE` gives one dataset its own
     /// truth (repeatable); a bare FILE applies to every other dataset.
     #[arg(long, value_name = "[NAME=]FILE")]
