@@ -21,9 +21,9 @@ pub struct Args {
     out: PathBuf,
 
     /// The truth.json of `seamark simulate` (or the bundled samples/truth.json): then each
-    /// marker counts only in the frames where
-    /// it is present, and ranges come from the truth. `NAME=FILE` gives one dataset its own
-    /// truth (repeatable); a bare FILE applies to every other dataset.
+    /// marker counts only in the frames where it is present, and ranges come from the truth.
+    /// `NAME=FILE` gives one dataset its own truth (repeatable); a bare FILE applies to every
+    /// other dataset.
     #[arg(long, value_name = "[NAME=]FILE")]
     truth: Vec<String>,
 
