@@ -25,17 +25,15 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod annotate;
 pub mod bits;
 pub mod candidates;
 pub mod contours;
-pub mod decode;
 pub mod detection;
 pub mod detector;
 pub mod dictionary;
 mod error;
-pub mod filestorage;
 pub mod geometry;
+pub mod io;
 pub mod method;
 pub mod params;
 pub mod polygon;
@@ -51,12 +49,12 @@ mod simd;
 pub mod simulate;
 pub mod underwater;
 pub mod warp;
-pub mod y4m;
 
 pub use detection::{Detection, Marker};
 pub use detector::{Detector, IterativeResult, UnderwaterResult};
 pub use dictionary::{Dictionary, PredefinedDictionary};
 pub use error::Error;
 pub use geometry::{Point, Point2f};
+pub use io::{annotate, decode, filestorage, y4m};
 pub use method::{Method, Select};
 pub use params::{CornerRefineMethod, DetectorParameters};
