@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, refine, rig, samples
+from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, reads, refine, rig, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -21,6 +21,7 @@ STAGES = {
     "bits": bits.export,
     "preprocess": preprocess.export,
     "samples": samples.export,
+    "reads": reads.export,
 }
 
 
