@@ -1,5 +1,5 @@
 //! seamark::decode against OpenCV 4.14's gray image of every fixture (golden/gray.json): exact for
-//! every lossless format, measured agreement for JPEG, EXIF orientation and metadata, and
+//! every format (JPEG through seamark's libjpeg-turbo-exact decoder), EXIF orientation and metadata, and
 //! decoding errors instead of panics on bad bytes.
 
 mod common;
@@ -63,14 +63,12 @@ fn every_lossless_fixture_decodes_to_opencvs_gray_exactly() {
     }
 }
 
-/// Share of identical pixels and largest difference between seamark's JPEG luminance
-/// (zune-jpeg) and OpenCV's (libjpeg-turbo) on every JPEG fixture. Measured (34
-/// fixtures, 16 016 863 pixels): 99.49 % identical overall, 99.18 % for the worst file, never
-/// more than 1 level apart. The assertion keeps that measured behaviour from regressing.
+/// Every JPEG fixture through the default read (`imread(IMREAD_GRAYSCALE)`, seamark's
+/// libjpeg-turbo-exact decoder) is byte-identical to OpenCV's gray image, stored losslessly.
+/// (Until issue 15 this test measured the agreement of a generic decoder: 99.49 %.)
 #[test]
-fn jpeg_luminance_agreement_with_libjpeg_turbo() {
+fn jpeg_fixtures_decode_to_opencvs_luminance_exactly() {
     let grays = common::gray_goldens();
-    let (mut total, mut same, mut worst_diff, mut worst_share) = (0usize, 0usize, 0u8, 1.0f64);
     let mut files = 0;
     for f in common::fixtures().iter().filter(|f| f.is_jpeg()) {
         let d = decode(&read(f)).unwrap_or_else(|e| panic!("{}: {e}", f.name));
@@ -78,43 +76,21 @@ fn jpeg_luminance_agreement_with_libjpeg_turbo() {
         let want =
             common::read_gray_png(&common::root().join(grays[&f.name].png.as_ref().unwrap()));
         assert_eq!(d.image.dimensions(), want.dimensions(), "{}: size", f.name);
-        let n = want.as_raw().len();
-        let s = d
+        let differing = d
             .image
             .as_raw()
             .iter()
             .zip(want.as_raw())
-            .filter(|(a, b)| a == b)
+            .filter(|(a, b)| a != b)
             .count();
-        let m = d
-            .image
-            .as_raw()
-            .iter()
-            .zip(want.as_raw())
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap_or(0);
-        let share = s as f64 / n as f64;
-        eprintln!(
-            "{:45} {n:>8} px  identical {:.4} %  max diff {m}",
-            f.name,
-            100.0 * share
+        assert_eq!(
+            differing, 0,
+            "{}: {differing} pixels differ from OpenCV's",
+            f.name
         );
-        total += n;
-        same += s;
-        worst_diff = worst_diff.max(m);
-        worst_share = worst_share.min(share);
         files += 1;
     }
-    let overall = same as f64 / total as f64;
-    eprintln!(
-        "JPEG: {files} files, {total} px, identical {:.4} % (worst file {:.4} %), max diff {worst_diff}",
-        100.0 * overall,
-        100.0 * worst_share
-    );
     assert_eq!(files, 35, "number of JPEG fixtures");
-    assert!(worst_diff <= 1, "a JPEG pixel differs by {worst_diff}");
-    assert!(worst_share >= 0.99, "a JPEG agrees on only {worst_share}");
 }
 
 #[test]
@@ -157,6 +133,7 @@ fn exif_orientation_is_applied_as_opencv_does() {
             &read(f),
             &decode::DecodeParams {
                 apply_orientation: false,
+                ..decode::DecodeParams::default()
             },
         )
         .unwrap();
@@ -211,13 +188,26 @@ fn bad_bytes_are_decode_errors_not_panics() {
     let mut checked = 0;
     for f in common::fixtures() {
         let bytes = read(&f);
-        // Truncated anywhere from the header to just before the end.
+        // Truncated anywhere from the header to just before the end. A JPEG cut inside its
+        // entropy-coded data still decodes, as libjpeg (and so imread) does: the rest reads as
+        // zero bits, then uniform gray (golden/jpeg.json has OpenCV's pixels of such a file);
+        // cut inside the headers it is an error.
         for frac in [0.02, 0.1, 0.5, 0.9] {
             let cut = ((bytes.len() as f64 * frac) as usize).max(1);
-            if cut < bytes.len() {
-                assert_decode_error(&bytes[..cut], &format!("{} cut at {cut}", f.name));
-                checked += 1;
+            if cut >= bytes.len() {
+                continue;
             }
+            let what = format!("{} cut at {cut}", f.name);
+            let first_scan = bytes.windows(2).position(|w| w == [0xFF, 0xDA]);
+            match first_scan {
+                Some(sos) if f.is_jpeg() && cut > sos + 16 => {
+                    let d = decode(&bytes[..cut]).unwrap_or_else(|e| panic!("{what}: {e}"));
+                    let whole = decode(&bytes).unwrap();
+                    assert_eq!(d.image.dimensions(), whole.image.dimensions(), "{what}");
+                }
+                _ => assert_decode_error(&bytes[..cut], &what),
+            }
+            checked += 1;
         }
         // A corrupted signature.
         let mut bad = bytes.clone();

@@ -1,14 +1,19 @@
-//! Image bytes → the 8-bit gray image OpenCV 4.14 works on.
+//! Image bytes → the 8-bit gray image OpenCV 4.14 works on, as one of its two reads of a file
+//! ([`Read`]):
 //!
-//! The reference (tests/fixtures/README.md) is:
+//! * [`Read::Grayscale`]: `cv::imread(path, IMREAD_GRAYSCALE)`. Each of OpenCV's decoders makes
+//!   the gray image itself: JPEG through libjpeg-turbo's `JCS_GRAYSCALE` output (the luminance
+//!   as decoded, [`jpeg`](crate::io::jpeg)); PNG through libpng's `png_set_rgb_to_gray(1, 0.299,
+//!   0.587)` ([`png_gray`](crate::io::png_gray)); BMP, TIFF and PNM through OpenCV's own
+//!   `icvCvt_BGR2Gray` (`(1868·B + 9617·G + 4899·R + 2¹³) >> 14`, imgcodecs/src/utils.cpp).
+//! * [`Read::Color`]: `cv::cvtColor(cv::imread(path, IMREAD_COLOR), COLOR_BGR2GRAY)`: the BGR image
+//!   (JPEG: libjpeg-turbo's fancy upsampling and YCbCr → RGB; 16-bit samples reduced to their
+//!   high byte, alpha dropped) through `cvtColor`'s fixed-point BT.601 weights
+//!   ([`preprocess::gray`](crate::preprocess::gray)).
 //!
-//! * JPEG: `cv::imread(path, IMREAD_GRAYSCALE)`, i.e. libjpeg-turbo's luminance channel. Here the
-//!   luminance is decoded directly with `zune-jpeg` (pure Rust); its IDCT is not libjpeg-turbo's,
-//!   so a few pixels can differ by one or two levels (the README reports the measured agreement).
-//! * everything else (PNG, TIFF, BMP, PNM): `cv::cvtColor(cv::imread(path, IMREAD_COLOR),
-//!   COLOR_BGR2GRAY)`: 16-bit samples reduced to their high byte, alpha dropped, colour through
-//!   OpenCV's fixed-point BT.601 weights ([`preprocess::gray`](crate::preprocess::gray)). These
-//!   decoders are lossless, so the result is byte-identical to OpenCV's.
+//! Without a choice ([`DecodeParams::read`] `None`) JPEG files are read as `Grayscale` and every
+//! other format as `Color`: the reads seamark has always made. Every read is byte-identical to
+//! OpenCV's (the parity tests compare both reads of every fixture).
 //!
 //! EXIF is read with `kamadak-exif`. As `imread` does, the EXIF Orientation of JPEG and PNG files
 //! is applied (OpenCV's `ExifTransform`: flips, transpose and rotations); the orientation found
@@ -16,6 +21,7 @@
 //! [`Decoded::exif`], with helpers for the capture time and focal lengths.
 
 use crate::Error;
+pub use crate::io::Read;
 use crate::preprocess::gray::to_gray;
 use image::GrayImage;
 use std::fmt;
@@ -168,13 +174,27 @@ pub struct DecodeParams {
     /// Apply the EXIF Orientation as `imread` does (default `true`; `false` is
     /// `IMREAD_IGNORE_ORIENTATION`).
     pub apply_orientation: bool,
+    /// Which OpenCV read to reproduce; `None` (the default): [`Read::Grayscale`] for JPEG,
+    /// [`Read::Color`] for every other format.
+    pub read: Option<Read>,
 }
 
 impl Default for DecodeParams {
     fn default() -> Self {
         DecodeParams {
             apply_orientation: true,
+            read: None,
         }
+    }
+}
+
+impl DecodeParams {
+    /// The read made of a file of `format`.
+    pub fn read_for(&self, format: Format) -> Read {
+        self.read.unwrap_or(match format {
+            Format::Jpeg => Read::Grayscale,
+            _ => Read::Color,
+        })
     }
 }
 
@@ -215,7 +235,8 @@ pub fn decode_with(bytes: &[u8], params: &DecodeParams) -> Result<Decoded, Error
     }
     // The decoders are not expected to panic; should one do so on hostile input, it is reported
     // as a decoding error rather than taking the caller down.
-    let decoded = std::panic::catch_unwind(|| decode_pixels(bytes, format))
+    let read = params.read_for(format);
+    let decoded = std::panic::catch_unwind(|| decode_pixels(bytes, format, read))
         .map_err(|_| Error::Decode(format!("{} decoder failed", format.name())))??;
     let exif = exif::Reader::new()
         .read_from_container(&mut std::io::Cursor::new(bytes))
@@ -245,48 +266,65 @@ fn exif_orientation(exif: &exif::Exif) -> Option<u16> {
     (1..=8).contains(&v).then_some(v as u16)
 }
 
-fn decode_pixels(bytes: &[u8], format: Format) -> Result<GrayImage, Error> {
-    match format {
-        Format::Jpeg => decode_jpeg_luma(bytes),
-        other => {
-            let f = match other {
-                Format::Png => image::ImageFormat::Png,
-                Format::Tiff => image::ImageFormat::Tiff,
-                Format::Bmp => image::ImageFormat::Bmp,
-                _ => image::ImageFormat::Pnm,
-            };
-            let img = image::load_from_memory_with_format(bytes, f)
-                .map_err(|e| Error::Decode(format!("{}: {e}", other.name())))?;
-            Ok(to_gray(&img))
-        }
+fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, Error> {
+    if format == Format::Jpeg {
+        let g = crate::io::jpeg::decode_gray(bytes, read)
+            .map_err(|e| Error::Decode(format!("JPEG: {e}")))?;
+        return GrayImage::from_raw(g.width as u32, g.height as u32, g.pixels)
+            .ok_or_else(|| Error::Decode("JPEG: image too large".into()));
     }
+    if format == Format::Png && read == Read::Grayscale {
+        return crate::io::png_gray::decode(bytes);
+    }
+    let f = match format {
+        Format::Png => image::ImageFormat::Png,
+        Format::Tiff => image::ImageFormat::Tiff,
+        Format::Bmp => image::ImageFormat::Bmp,
+        _ => image::ImageFormat::Pnm,
+    };
+    let img = image::load_from_memory_with_format(bytes, f)
+        .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?;
+    Ok(match read {
+        Read::Color => to_gray(&img),
+        Read::Grayscale => icv_gray(&img),
+    })
 }
 
-/// The JPEG's luminance, decoded directly (no colour conversion), as libjpeg does for
-/// `JCS_GRAYSCALE` output.
-fn decode_jpeg_luma(bytes: &[u8]) -> Result<GrayImage, Error> {
-    use zune_jpeg::zune_core::bytestream::ZCursor;
-    use zune_jpeg::zune_core::colorspace::ColorSpace;
-    use zune_jpeg::zune_core::options::DecoderOptions;
-    let options = DecoderOptions::default()
-        .jpeg_set_out_colorspace(ColorSpace::Luma)
-        .set_strict_mode(true);
-    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
-    let pixels = dec
-        .decode()
-        .map_err(|e| Error::Decode(format!("JPEG: {e:?}")))?;
-    let info = dec
-        .info()
-        .ok_or_else(|| Error::Decode("JPEG: no image information".into()))?;
-    let (w, h) = (u32::from(info.width), u32::from(info.height));
-    if dec.output_colorspace() != Some(ColorSpace::Luma) {
-        return Err(Error::Decode(format!(
-            "JPEG: colour space {:?} cannot be decoded to luminance",
-            dec.output_colorspace()
-        )));
+/// OpenCV's own decoders' colour → gray (`icvCvt_BGR2Gray_8u_C3C1R` and its BGRA / 16-bit
+/// siblings, imgcodecs/src/utils.cpp): weights `cR = round(0.299·2¹⁴) = 4899`, `cG = 9617`,
+/// `cB = 2¹⁴ − cR − cG = 1868`, rounded; 16-bit samples are reduced to their high byte first and
+/// gray images pass unchanged.
+fn icv_gray(img: &image::DynamicImage) -> GrayImage {
+    const CR: u32 = 4899;
+    const CG: u32 = 9617;
+    const CB: u32 = (1 << 14) - CR - CG;
+    let weigh = |r: u32, g: u32, b: u32| ((b * CB + g * CG + r * CR + (1 << 13)) >> 14) as u8;
+    let (w, h) = (img.width(), img.height());
+    use image::DynamicImage as D;
+    match img {
+        D::ImageLuma8(g) => g.clone(),
+        D::ImageLumaA8(_) | D::ImageLuma16(_) | D::ImageLumaA16(_) => {
+            let l16 = img.to_luma16();
+            GrayImage::from_fn(w, h, |x, y| {
+                image::Luma([(l16.get_pixel(x, y)[0] >> 8) as u8])
+            })
+        }
+        D::ImageRgb8(_) | D::ImageRgba8(_) => {
+            let rgb = img.to_rgb8();
+            GrayImage::from_fn(w, h, |x, y| {
+                let p = rgb.get_pixel(x, y);
+                image::Luma([weigh(p[0].into(), p[1].into(), p[2].into())])
+            })
+        }
+        _ => {
+            let rgb = img.to_rgb16();
+            GrayImage::from_fn(w, h, |x, y| {
+                let p = rgb.get_pixel(x, y);
+                let hi = |v: u16| u32::from(v >> 8);
+                image::Luma([weigh(hi(p[0]), hi(p[1]), hi(p[2]))])
+            })
+        }
     }
-    GrayImage::from_raw(w, h, pixels)
-        .ok_or_else(|| Error::Decode(format!("JPEG: decoder returned a wrong size for {w}x{h}")))
 }
 
 /// Applies an EXIF orientation (1–8) the way OpenCV's `ExifTransform` (imgcodecs/src/loadsave.cpp)
