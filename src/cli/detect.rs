@@ -130,6 +130,14 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     rig: Option<PathBuf>,
 
+    /// Which of OpenCV's reads of an image file to reproduce, byte for byte: `grayscale` is
+    /// `imread(path, IMREAD_GRAYSCALE)` (JPEG: the luminance as libjpeg decodes it, PNG:
+    /// libpng's RGB → gray), `color` is `cvtColor(imread(path, IMREAD_COLOR), COLOR_BGR2GRAY)`
+    /// (JPEG: chroma upsampled and converted as libjpeg does, then cvtColor's weights)
+    /// [default: grayscale for JPEG, color for every other format]. Video frames are luma.
+    #[arg(long, value_enum, value_name = "READ")]
+    read: Option<super::inputs::ReadArg>,
+
     #[command(flatten)]
     batch: BatchArgs,
 }
@@ -244,12 +252,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let marker_length = args.marker_length.unwrap_or(0.0);
     let options = args.batch.options(args.marker_length.is_some());
     let dictionary_name = dictionary.name();
+    let decode_params = super::inputs::decode_params(args.read);
 
     let code = batch::run_batch(&args.batch.paths, &options, |item: WorkItem| {
         let (gray, capture_time, bytes) = match item.payload {
             Payload::Still(path) => {
                 let bytes = std::fs::read(&path).map_err(|e| format!("cannot read: {e}"))?;
-                let decoded = seamark::decode::decode(&bytes).map_err(|e| e.to_string())?;
+                let decoded = seamark::decode::decode_with(&bytes, &decode_params)
+                    .map_err(|e| e.to_string())?;
                 let time = decoded.capture_time().map(|t| t.to_string());
                 (decoded.image, time, Some(bytes))
             }

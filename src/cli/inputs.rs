@@ -391,3 +391,32 @@ mod tests {
         assert_eq!(unique.len(), stems.len());
     }
 }
+
+/// `--read`: which of OpenCV's two reads of an image file to reproduce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReadArg {
+    /// `imread(path, IMREAD_GRAYSCALE)`: each format's own gray (JPEG: the luminance as
+    /// libjpeg decodes it; PNG: libpng's RGB → gray; others: OpenCV's own weights).
+    Grayscale,
+    /// `cvtColor(imread(path, IMREAD_COLOR), COLOR_BGR2GRAY)`: the colour image (JPEG: chroma
+    /// upsampled and converted as libjpeg does) reduced with cvtColor's weights.
+    Color,
+}
+
+impl ReadArg {
+    /// The decoder's read.
+    pub fn read(self) -> seamark::decode::Read {
+        match self {
+            ReadArg::Grayscale => seamark::decode::Read::Grayscale,
+            ReadArg::Color => seamark::decode::Read::Color,
+        }
+    }
+}
+
+/// Decode parameters for `--read` (none: JPEG read as grayscale, other formats as colour).
+pub fn decode_params(read: Option<ReadArg>) -> seamark::decode::DecodeParams {
+    seamark::decode::DecodeParams {
+        read: read.map(ReadArg::read),
+        ..seamark::decode::DecodeParams::default()
+    }
+}

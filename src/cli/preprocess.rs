@@ -15,6 +15,11 @@ pub struct Io {
     input: PathBuf,
     /// Output: an 8-bit gray PNG, written atomically (temporary file, then rename).
     output: PathBuf,
+    /// Which of OpenCV's reads of the input to reproduce: `grayscale` (`imread(path,
+    /// IMREAD_GRAYSCALE)`) or `color` (`cvtColor(imread(path, IMREAD_COLOR), COLOR_BGR2GRAY)`)
+    /// [default: grayscale for JPEG, color for every other format].
+    #[arg(long, value_enum, value_name = "READ")]
+    read: Option<super::inputs::ReadArg>,
 }
 
 #[derive(ClapArgs, Debug)]
@@ -150,10 +155,10 @@ enum Op {
     MethodNormalize(Io),
 }
 
-fn read_gray(path: &Path) -> Result<GrayImage, CliError> {
+fn read_gray(path: &Path, read: Option<super::inputs::ReadArg>) -> Result<GrayImage, CliError> {
     let bytes = std::fs::read(path)
         .map_err(|e| CliError::Message(format!("cannot read {}: {e}", path.display())))?;
-    let d = seamark::decode::decode(&bytes)
+    let d = seamark::decode::decode_with(&bytes, &super::inputs::decode_params(read))
         .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
     Ok(d.image)
 }
@@ -257,7 +262,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // Check the parameters on a 1×1 image first, so that bad parameters are reported before the
     // input is read (and whatever the input).
     result(&GrayImage::new(1, 1))?;
-    let gray = read_gray(&io.input)?;
+    let gray = read_gray(&io.input, io.read)?;
     let out = result(&gray)?;
     if let Op::Otsu { .. } = args.op {
         println!("otsu level {}", pp::otsu_level(&gray));

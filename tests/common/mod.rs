@@ -118,26 +118,23 @@ pub fn read_gray_png(path: &Path) -> image::GrayImage {
     }
 }
 
-/// OpenCV's gray image of a fixture: for JPEGs the oracle's lossless copy of libjpeg-turbo's
-/// luminance, otherwise seamark's own decoder, whose output is checked against the golden hash
-/// (tests/decode_parity.rs proves it exact on every lossless fixture).
+/// OpenCV's gray image of a fixture, read from the fixture file itself by seamark's decoder
+/// (its default read: `imread(IMREAD_GRAYSCALE)` for JPEG, `cvtColor(imread(IMREAD_COLOR))`
+/// otherwise) and checked against the digest of OpenCV's image in golden/gray.json. So every
+/// parity test that starts from a fixture runs end to end from the file, JPEGs included
+/// (tests/decode_parity.rs and tests/jpeg_parity.rs prove the reads exact).
 pub fn opencv_gray(f: &Fixture) -> image::GrayImage {
     let golden = gray_goldens()
         .remove(&f.name)
         .unwrap_or_else(|| panic!("{}: no gray golden", f.name));
-    let img = match &golden.png {
-        Some(png) => read_gray_png(&root().join(png)),
-        None => {
-            let bytes = std::fs::read(f.path()).unwrap_or_else(|e| panic!("{}: {e}", f.file));
-            seamark::decode::decode(&bytes)
-                .unwrap_or_else(|e| panic!("{}: {e}", f.file))
-                .image
-        }
-    };
+    let bytes = std::fs::read(f.path()).unwrap_or_else(|e| panic!("{}: {e}", f.file));
+    let img = seamark::decode::decode(&bytes)
+        .unwrap_or_else(|e| panic!("{}: {e}", f.file))
+        .image;
     assert_eq!(
         sha256_hex(img.as_raw()),
         golden.sha256,
-        "{}: gray image differs from OpenCV's",
+        "{}: seamark's read of the file differs from OpenCV's gray image",
         f.name
     );
     img

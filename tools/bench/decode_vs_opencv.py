@@ -25,7 +25,7 @@ from benchlib import ROOT, cargo_bench, criterion, time_calls
 def bench_files():
     """(name, path) of benches/decode.rs's FILES table, so both sides read the same files."""
     src = open(os.path.join(ROOT, "benches", "decode.rs")).read()
-    return re.findall(r'\("([a-z0-9_]+)",\s*"([^"]+\.jpg)"\)', src)
+    return re.findall(r'\(\s*"([a-z0-9_]+)",\s*"([^"]+\.jpg)",?\s*\)', src)
 
 
 def opencv_reads(path):
