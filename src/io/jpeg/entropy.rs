@@ -356,6 +356,12 @@ pub(crate) fn next_marker(data: &[u8], mut pos: usize) -> Option<(u8, usize)> {
 pub(crate) struct Coefficients {
     /// Blocks are in zig-zag order (progressive files) instead of natural order.
     pub(crate) zigzag: bool,
+    /// Progressive files: per block, the highest zig-zag index holding a non-zero AC
+    /// coefficient so far (0: none), so that refinement passes over end-of-band runs stop
+    /// there (the coefficients after it are zero and get no correction bits).
+    pub(crate) last: Vec<u8>,
+    /// Stands in for `last` in sequential files.
+    pub(crate) scratch_last: u8,
     pub(crate) blocks_w: usize,
     pub(crate) first_row: usize,
     pub(crate) data: Vec<i16>,
@@ -363,11 +369,16 @@ pub(crate) struct Coefficients {
 
 impl Coefficients {
     #[inline(always)]
-    fn block(&mut self, bx: usize, by: usize) -> &mut [i16; 64] {
-        let at = ((by - self.first_row) * self.blocks_w + bx) * 64;
-        (&mut self.data[at..at + 64])
+    fn block(&mut self, bx: usize, by: usize) -> (&mut [i16; 64], &mut u8) {
+        let n = (by - self.first_row) * self.blocks_w + bx;
+        let block = (&mut self.data[n * 64..n * 64 + 64])
             .try_into()
-            .expect("64 coefficients")
+            .expect("64 coefficients");
+        let last = match self.last.get_mut(n) {
+            Some(l) => l,
+            None => &mut self.scratch_last,
+        };
+        (block, last)
     }
 }
 
@@ -481,7 +492,7 @@ pub(crate) fn decode_scan(
                         } else {
                             (mx * h + bx, my * v + by)
                         };
-                        let block = coefs[ci].block(x, y);
+                        let (block, last) = coefs[ci].block(x, y);
                         match kind {
                             Kind::Sequential => decode_block_sequential(
                                 &mut reader,
@@ -507,6 +518,7 @@ pub(crate) fn decode_scan(
                                 scan,
                                 &mut eobrun,
                                 block,
+                                last,
                             ),
                             Kind::AcRefine => decode_ac_refine(
                                 &mut reader,
@@ -514,6 +526,7 @@ pub(crate) fn decode_scan(
                                 scan,
                                 &mut eobrun,
                                 block,
+                                last,
                             ),
                         }
                     }
@@ -574,6 +587,7 @@ fn decode_ac_first(
     scan: &ScanHeader,
     eobrun: &mut u32,
     block: &mut [i16; 64],
+    last: &mut u8,
 ) {
     if *eobrun > 0 {
         *eobrun -= 1;
@@ -586,6 +600,7 @@ fn decode_ac_first(
         if size != 0 {
             k += run;
             block[k.min(63)] = v.wrapping_shl(scan.al) as i16;
+            *last = (*last).max(k.min(63) as u8);
         } else if run != 15 {
             *eobrun = 1 << run;
             if run != 0 {
@@ -607,6 +622,7 @@ fn decode_ac_refine(
     scan: &ScanHeader,
     eobrun: &mut u32,
     block: &mut [i16; 64],
+    last: &mut u8,
 ) {
     let p1: i32 = 1 << scan.al;
     let m1: i32 = -1i32 << scan.al;
@@ -653,6 +669,7 @@ fn decode_ac_refine(
             }
             if s != 0 {
                 block[k.min(63)] = s as i16;
+                *last = (*last).max(k.min(63) as u8);
             }
             k += 1;
         }
@@ -660,8 +677,9 @@ fn decode_ac_refine(
     if *eobrun > 0 {
         // The rest of the block is in an end-of-band run: only its non-zero coefficients
         // get a correction bit.
-        if k <= se {
-            for c in &mut block[k..=se] {
+        let end = se.min(usize::from(*last));
+        if k <= end {
+            for c in &mut block[k..=end] {
                 if *c != 0 {
                     refine(r, c);
                 }

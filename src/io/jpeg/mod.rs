@@ -319,6 +319,8 @@ impl<'a> Decoder<'a> {
                 ComponentState {
                     coefs: Coefficients {
                         zigzag: f.process == Process::Progressive,
+                        last: Vec::new(),
+                        scratch_last: 0,
                         blocks_w: bw,
                         first_row: 0,
                         data: Vec::new(),
@@ -357,6 +359,9 @@ impl<'a> Decoder<'a> {
                 (ceil_div(f.height, 8 * max_v) * c.v).max(state.blocks_h)
             };
             state.coefs.data = vec![0; state.coefs.blocks_w * rows * 64];
+            if f.process == Process::Progressive {
+                state.coefs.last = vec![0; state.coefs.blocks_w * rows];
+            }
             if streaming && state.needed {
                 state.plane = Some(Plane {
                     data: vec![0; state.blocks_w * 8 * state.blocks_h * 8],
