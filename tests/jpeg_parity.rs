@@ -5,8 +5,8 @@
 //!   tables, restart intervals, luma/chroma quality, gray, sizes 1×1 … 1920×1080) and every
 //!   fixture JPEG, through both reads: `imread(IMREAD_GRAYSCALE)` and
 //!   `cvtColor(imread(IMREAD_COLOR), COLOR_BGR2GRAY)`, plus the BGR image of `IMREAD_COLOR`;
-//! * JPEGs of other kinds: RGB, SOF1, truncated data decode as OpenCV's; arithmetic-coded,
-//!   12-bit, lossless and CMYK/YCCK files are refused with a clear error;
+//! * JPEGs of other kinds: RGB, CMYK, YCCK, SOF1, truncated data decode as OpenCV's;
+//!   arithmetic-coded, 12-bit and lossless files are refused with a clear error;
 //! * PNGs of every colour type, bit depth and gamma chunk through both reads.
 
 mod common;
@@ -253,8 +253,6 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
         let refused = name.starts_with("arith")
             || name.contains("12bit")
             || name.contains("lossless")
-            || name.contains("cmyk")
-            || name.contains("ycck")
             || name.starts_with("truncated_header");
         let bytes = read(case);
         let result = jpeg::decode_gray(&bytes, Read::Grayscale);
@@ -266,10 +264,8 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
                 "lossless"
             } else if name.contains("12bit") {
                 "12-bit"
-            } else if name.starts_with("truncated") {
-                "ends"
             } else {
-                "CMYK"
+                "ends"
             };
             assert!(err.contains(expected), "{name}: {err}");
             // Through seamark::decode too: an error, never a panic.
@@ -285,8 +281,9 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
             }
         }
     }
-    // RGB (Adobe transform 0, 'R','G','B' ids), SOF1 8-bit, SOF0, data cut short.
-    assert!(decoded >= 10, "{decoded}");
+    // RGB (Adobe transform 0, 'R','G','B' ids), CMYK and YCCK (Adobe), SOF1 8-bit, SOF0, data
+    // cut short.
+    assert!(decoded >= 14, "{decoded}");
 }
 
 #[test]

@@ -38,6 +38,39 @@ pub(crate) fn ycc_to_rgb(y: u8, cb: u8, cr: u8) -> (u8, u8, u8) {
     )
 }
 
+/// One pixel YCCK → CMYK (`ycck_cmyk_convert`): the YCbCr part to RGB, inverted; K unchanged.
+#[inline(always)]
+pub(crate) fn ycck_to_cmyk(y: u8, cb: u8, cr: u8, k: u8) -> [u8; 4] {
+    let (y, cb, cr) = (i32::from(y), i32::from(cb) - 128, i32::from(cr) - 128);
+    let r = 255 - (y + ((CR_R * cr + ONE_HALF) >> 16));
+    let g = 255 - (y + ((-CB_G * cb + ONE_HALF - CR_G * cr) >> 16));
+    let b = 255 - (y + ((CB_B * cb + ONE_HALF) >> 16));
+    [
+        r.clamp(0, 255) as u8,
+        g.clamp(0, 255) as u8,
+        b.clamp(0, 255) as u8,
+        k,
+    ]
+}
+
+/// OpenCV's CMYK → (R, G, B) for libjpeg's `JCS_CMYK` output (`icvCvt_CMYK2BGR_8u_C4C3R`,
+/// imgcodecs/src/utils.cpp): `v' = k − ((255 − v)·k >> 8)` for each of C, M, Y, which become
+/// R, G, B (Adobe's inverted CMYK).
+#[inline(always)]
+pub(crate) fn opencv_cmyk_to_rgb([c, m, y, k]: [u8; 4]) -> (u8, u8, u8) {
+    let k = i32::from(k);
+    let f = |v: u8| (k - (((255 - i32::from(v)) * k) >> 8)) as u8;
+    (f(c), f(m), f(y))
+}
+
+/// OpenCV's gray of a CMYK pixel for `IMREAD_GRAYSCALE` (`icvCvt_CMYK2Gray_8u_C4C1R`): the
+/// converted C, M, Y weighted as R, G, B with `icvCvt`'s 14-bit weights.
+#[inline(always)]
+pub(crate) fn opencv_cmyk_to_gray(cmyk: [u8; 4]) -> u8 {
+    let (r, g, b) = opencv_cmyk_to_rgb(cmyk);
+    ((u32::from(b) * 1868 + u32::from(g) * 9617 + u32::from(r) * 4899 + (1 << 13)) >> 14) as u8
+}
+
 /// One pixel RGB → libjpeg's gray (`rgb_gray_convert`).
 #[inline(always)]
 pub(crate) fn rgb_to_libjpeg_gray(r: u8, g: u8, b: u8) -> u8 {

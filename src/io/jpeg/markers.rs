@@ -323,8 +323,10 @@ pub enum ColorSpace {
     YCbCr,
     /// Three components stored as RGB (Adobe transform 0, or component ids 'R', 'G', 'B').
     Rgb,
-    /// Four components (CMYK or YCCK).
+    /// Four components stored as CMYK (Adobe transform 0, or no Adobe marker).
     Cmyk,
+    /// Four components stored as YCCK (Adobe transform 2, or any other transform).
+    Ycck,
     /// Two components: no colour space libjpeg knows (`JCS_UNKNOWN`).
     Unknown,
 }
@@ -349,7 +351,10 @@ pub(crate) fn color_space(frame: &FrameHeader, jfif: bool, adobe: Option<u8>) ->
                 ColorSpace::YCbCr
             }
         }
-        4 => ColorSpace::Cmyk,
+        4 => match adobe {
+            Some(0) | None => ColorSpace::Cmyk,
+            Some(_) => ColorSpace::Ycck,
+        },
         _ => ColorSpace::Unknown,
     }
 }

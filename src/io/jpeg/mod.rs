@@ -13,9 +13,10 @@
 //! jdphuff.c), `idct` (`jpeg_idct_islow`, jidctint.c), `upsample` (jdsample.c) and `color`
 //! (jdcolor.c). Supported: baseline, extended (8-bit) and progressive Huffman-coded JPEGs, any
 //! sampling factors with integral ratios (4:4:4, 4:2:2, 4:2:0, 4:4:0, 4:1:1, …), restart
-//! intervals, gray, YCbCr and RGB files, Motion-JPEG frames without Huffman tables (the
-//! standard's tables, as libjpeg-turbo uses). Arithmetic coding, 12-bit samples, lossless and
-//! hierarchical JPEGs, CMYK / YCCK files and DNL-defined heights give [`JpegError::Unsupported`].
+//! intervals, gray, YCbCr, RGB, CMYK and YCCK files (four-component files through OpenCV's own
+//! CMYK conversion), Motion-JPEG frames without Huffman tables (the standard's tables, as
+//! libjpeg-turbo uses). Arithmetic coding, 12-bit samples, lossless and hierarchical JPEGs and
+//! DNL-defined heights give [`JpegError::Unsupported`].
 //! Data that ends early decodes as libjpeg does (missing bits read as zeros), so a truncated
 //! file gives an image as `imread` does; a progressive file cut short before its last scan is
 //! not smoothed as libjpeg's `decompress_smooth_data` would smooth it.
@@ -655,7 +656,29 @@ impl Decoded {
                     }
                 }
             }
-            (ColorSpace::Cmyk, _) => return Err(unsupported("CMYK / YCCK JPEG")),
+            (ColorSpace::Cmyk | ColorSpace::Ycck, read) => {
+                let ycck = self.info.color_space == ColorSpace::Ycck;
+                let mut c: Vec<Rows> = (0..4).map(|i| self.rows(i)).collect();
+                for (y, row) in pixels.chunks_exact_mut(w).enumerate() {
+                    let planes: Vec<Vec<u8>> =
+                        c.iter_mut().map(|r| r.row(y)[..w].to_vec()).collect();
+                    for (x, o) in row.iter_mut().enumerate() {
+                        let px = [planes[0][x], planes[1][x], planes[2][x], planes[3][x]];
+                        let cmyk = if ycck {
+                            color::ycck_to_cmyk(px[0], px[1], px[2], px[3])
+                        } else {
+                            px
+                        };
+                        *o = match read {
+                            Read::Grayscale => color::opencv_cmyk_to_gray(cmyk),
+                            Read::Color => {
+                                let (r, g, b) = color::opencv_cmyk_to_rgb(cmyk);
+                                crate::preprocess::gray::gray_value(r, g, b)
+                            }
+                        };
+                    }
+                }
+            }
             (ColorSpace::Unknown, _) => {
                 return Err(unsupported("a JPEG of 2 components (unknown colour space)"));
             }
@@ -693,7 +716,24 @@ impl Decoded {
                     }
                 }
             }
-            ColorSpace::Cmyk => return Err(unsupported("CMYK / YCCK JPEG")),
+            ColorSpace::Cmyk | ColorSpace::Ycck => {
+                let ycck = self.info.color_space == ColorSpace::Ycck;
+                let mut c: Vec<Rows> = (0..4).map(|i| self.rows(i)).collect();
+                for (y, row) in out.chunks_exact_mut(3 * w).enumerate() {
+                    let planes: Vec<Vec<u8>> =
+                        c.iter_mut().map(|r| r.row(y)[..w].to_vec()).collect();
+                    for (x, o) in row.chunks_exact_mut(3).enumerate() {
+                        let px = [planes[0][x], planes[1][x], planes[2][x], planes[3][x]];
+                        let cmyk = if ycck {
+                            color::ycck_to_cmyk(px[0], px[1], px[2], px[3])
+                        } else {
+                            px
+                        };
+                        let (r, g, b) = color::opencv_cmyk_to_rgb(cmyk);
+                        o.copy_from_slice(&[b, g, r]);
+                    }
+                }
+            }
             ColorSpace::Unknown => {
                 return Err(unsupported("a JPEG of 2 components (unknown colour space)"));
             }
