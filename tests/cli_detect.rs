@@ -728,3 +728,77 @@ fn underwater_method_on_the_samples_matches_their_truth() {
     // The samples are the README's demonstration: the method finds most of their markers.
     assert!(matched * 10 >= total * 8, "{matched} of {total} markers");
 }
+
+/// `detect --read color` detects on `cvtColor(imread(IMREAD_COLOR), COLOR_BGR2GRAY)` of a JPEG:
+/// the markers equal the library's on that read (and the default read is `grayscale`).
+#[test]
+fn read_flag_chooses_the_opencv_read_of_the_file() {
+    use seamark::decode::{DecodeParams, Read, decode_with};
+    let fixtures = common::fixtures();
+    // A real colour photograph of markers, whose two reads differ.
+    let f = fixtures
+        .iter()
+        .find(|f| f.name == "real_opencv_contrib_singlemarkersoriginal")
+        .expect("fixture");
+    let dict = f.dictionary.clone().unwrap();
+    let bytes = std::fs::read(f.path()).unwrap();
+    let read_as = |read| {
+        let params = DecodeParams {
+            read: Some(read),
+            ..DecodeParams::default()
+        };
+        decode_with(&bytes, &params).unwrap().image
+    };
+    assert_ne!(
+        read_as(Read::Color),
+        read_as(Read::Grayscale),
+        "{}: the reads differ",
+        f.name
+    );
+    let path = f.path();
+    let path = path.to_str().unwrap();
+    for (flag, read) in [
+        (Some("color"), Read::Color),
+        (Some("grayscale"), Read::Grayscale),
+        (None, Read::Grayscale),
+    ] {
+        let mut args = vec!["detect", "--dict", dict.as_str()];
+        if let Some(flag) = flag {
+            args.extend(["--read", flag]);
+        }
+        args.push(path);
+        let out = seamark(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        let recs = records(&out);
+        let gray = read_as(read);
+        let dictionary = seamark::PredefinedDictionary::from_name(&dict)
+            .unwrap()
+            .get();
+        let detector =
+            seamark::Detector::new(dictionary, seamark::DetectorParameters::default()).unwrap();
+        let want = detector.detect(&gray).unwrap();
+        assert!(!want.markers.is_empty(), "{}: markers found", f.name);
+        let got = recs[0]["markers"].as_array().unwrap();
+        assert_eq!(got.len(), want.markers.len(), "{} {flag:?}", f.name);
+        for (g, w) in got.iter().zip(&want.markers) {
+            assert_eq!(
+                g["id"].as_u64(),
+                Some(u64::from(w.id)),
+                "{} {flag:?}",
+                f.name
+            );
+            let corners: Vec<f64> = g["corners"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .flat_map(|c| c.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
+                .collect();
+            let expected: Vec<f64> = w
+                .corners
+                .iter()
+                .flat_map(|c| [f64::from(c[0]), f64::from(c[1])])
+                .collect();
+            assert_eq!(corners, expected, "{} {flag:?}", f.name);
+        }
+    }
+}

@@ -332,3 +332,57 @@ fn help_describes_every_operation() {
         assert!(text.contains(opt), "adaptive-threshold help lacks {opt}");
     }
 }
+
+/// `--read` chooses which of OpenCV's reads the input goes through: `preprocess gray` writes
+/// exactly OpenCV's image for each (golden/jpeg.json, golden/png_read.json), and without the
+/// flag JPEG is read as `grayscale`, PNG as `color`.
+#[test]
+fn read_flag_reproduces_each_opencv_read() {
+    let dir = scratch_dir("read");
+    let sha = |p: &Path| common::sha256_hex(read_png(p).as_raw());
+    let golden = |file: &str, read: &str| -> String {
+        let name = if file.ends_with(".png") {
+            "png_read.json"
+        } else {
+            "jpeg.json"
+        };
+        let g: serde_json::Value = common::read_golden(name);
+        let case = g["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["file"] == file)
+            .unwrap_or_else(|| panic!("{file} not in {name}"));
+        case[read]["sha256"].as_str().unwrap().to_string()
+    };
+    let jpeg = "tests/fixtures/images/jpeg/cross_33x31_saturated_q100_s422_prog.jpg";
+    let png = "tests/fixtures/images/png_read/rgb8_levels_18x12.png";
+    for (file, default) in [(jpeg, "gray"), (png, "color_gray")] {
+        let input = common::root().join(file);
+        let input = input.to_str().unwrap();
+        for (flag, key) in [
+            (Some("grayscale"), "gray"),
+            (Some("color"), "color_gray"),
+            (None, default),
+        ] {
+            let out = dir.join(format!("{key}-{}.png", flag.unwrap_or("default")));
+            let mut args = vec!["preprocess", "gray"];
+            if let Some(f) = flag {
+                args.extend(["--read", f]);
+            }
+            args.extend([input, out.to_str().unwrap()]);
+            let o = seamark(&args);
+            assert!(
+                o.status.success(),
+                "{args:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert_eq!(sha(&out), golden(file, key), "{file} --read {flag:?}");
+        }
+        // The two reads of these colour files differ, so the flag matters.
+        assert_ne!(golden(file, "gray"), golden(file, "color_gray"), "{file}");
+    }
+    let o = seamark(&["preprocess", "gray", "--read", "bgr", jpeg, "x.png"]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
