@@ -307,7 +307,6 @@ impl<'a> Decoder<'a> {
         let max_h = f.components.iter().map(|c| c.h).max().unwrap_or(1);
         let max_v = f.components.iter().map(|c| c.v).max().unwrap_or(1);
         let mcus_x = ceil_div(f.width, 8 * max_h);
-        let mcus_y = ceil_div(f.height, 8 * max_v);
         Ok(f.components
             .iter()
             .map(|c| {
@@ -316,7 +315,6 @@ impl<'a> Decoder<'a> {
                 let (blocks_w, blocks_h) = (ceil_div(width, 8), ceil_div(height, 8));
                 // Interleaved MCUs cover whole MCUs, a little more than the component.
                 let bw = (mcus_x * c.h).max(blocks_w);
-                let _ = mcus_y;
                 ComponentState {
                     coefs: Coefficients {
                         zigzag: f.process == Process::Progressive,
