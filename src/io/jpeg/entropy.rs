@@ -354,8 +354,6 @@ pub(crate) fn next_marker(data: &[u8], mut pos: usize) -> Option<(u8, usize)> {
 /// starting at block row `first_row` (0 for the whole image; the current MCU row's first block
 /// row when only one MCU row is held).
 pub(crate) struct Coefficients {
-    /// Blocks are in zig-zag order (progressive files) instead of natural order.
-    pub(crate) zigzag: bool,
     /// Progressive files: per block, the highest zig-zag index holding a non-zero AC
     /// coefficient so far (0: none), so that refinement passes over end-of-band runs stop
     /// there (the coefficients after it are zero and get no correction bits).
@@ -577,10 +575,7 @@ fn decode_block_sequential(
     }
 }
 
-/// One block of a progressive AC first scan (jdphuff.c `decode_mcu_AC_first`). Progressive
-/// coefficients are kept in zig-zag order (index = position in the scan's spectral order; an
-/// index past 63 lands on 63, as libjpeg's natural-order guard entries do), so that the
-/// refinement scans walk contiguous memory.
+/// One block of a progressive AC first scan (jdphuff.c `decode_mcu_AC_first`).
 fn decode_ac_first(
     r: &mut BitReader<'_>,
     ac: &Huffman,
@@ -599,7 +594,7 @@ fn decode_ac_first(
         let (run, size) = (usize::from(rs >> 4), u32::from(rs & 15));
         if size != 0 {
             k += run;
-            block[k.min(63)] = v.wrapping_shl(scan.al) as i16;
+            block[NATURAL_ORDER[k] & 63] = v.wrapping_shl(scan.al) as i16;
             *last = (*last).max(k.min(63) as u8);
         } else if run != 15 {
             *eobrun = 1 << run;
@@ -653,7 +648,7 @@ fn decode_ac_refine(
                 break;
             }
             loop {
-                let c = &mut block[k.min(63)];
+                let c = &mut block[NATURAL_ORDER[k] & 63];
                 if *c != 0 {
                     refine(r, c);
                 } else {
@@ -668,7 +663,7 @@ fn decode_ac_refine(
                 }
             }
             if s != 0 {
-                block[k.min(63)] = s as i16;
+                block[NATURAL_ORDER[k] & 63] = s as i16;
                 *last = (*last).max(k.min(63) as u8);
             }
             k += 1;
@@ -679,7 +674,8 @@ fn decode_ac_refine(
         // get a correction bit.
         let end = se.min(usize::from(*last));
         if k <= end {
-            for c in &mut block[k..=end] {
+            for &n in &NATURAL_ORDER[k..=end] {
+                let c = &mut block[n & 63];
                 if *c != 0 {
                     refine(r, c);
                 }

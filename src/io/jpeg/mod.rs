@@ -317,7 +317,6 @@ impl<'a> Decoder<'a> {
                 let bw = (mcus_x * c.h).max(blocks_w);
                 ComponentState {
                     coefs: Coefficients {
-                        zigzag: f.process == Process::Progressive,
                         last: Vec::new(),
                         scratch_last: 0,
                         blocks_w: bw,
@@ -545,27 +544,10 @@ impl crate::simd::Kernel for InverseDct<'_> {
             let coefs = &self.coef.data[at..at + self.blocks_w * 64];
             for (bx, coef) in coefs.chunks_exact(64).enumerate() {
                 let coef: &[i16; 64] = coef.try_into().expect("64 coefficients");
-                let natural;
-                let coef = if self.coef.zigzag {
-                    natural = from_zigzag(coef);
-                    &natural
-                } else {
-                    coef
-                };
                 idct::idct_islow(coef, self.quant, &mut band[bx * 8..], stride);
             }
         }
     }
-}
-
-/// A block in zig-zag order, in natural order.
-#[inline(always)]
-fn from_zigzag(zz: &[i16; 64]) -> [i16; 64] {
-    let mut natural = [0i16; 64];
-    for (&c, &n) in zz.iter().zip(&markers::NATURAL_ORDER[..64]) {
-        natural[n] = c;
-    }
-    natural
 }
 
 /// The component's samples: made during the scan, or now from the whole-image coefficients.
