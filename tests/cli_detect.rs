@@ -2,14 +2,18 @@
 //! the batch behaviour of issue 6 (directories with bad files, y4m streams, CSV, annotation,
 //! summaries, --jobs).
 
+// These tests run the `seamark` binary as a child process: WASI has no processes, so they are
+// left out of the wasm32-wasip1 suite (README, "Targets and their tests").
+#![cfg(not(target_os = "wasi"))]
+
 mod common;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 
 fn seamark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_seamark"))
+    common::seamark_cli()
         .args(args)
         .current_dir(common::root())
         .output()
@@ -352,7 +356,7 @@ fn y4m_frames_give_the_same_markers_as_stills() {
         .collect::<Vec<_>>()
     };
     let run = |a: Vec<String>| {
-        Command::new(env!("CARGO_BIN_EXE_seamark"))
+        common::seamark_cli()
             .args(a)
             .current_dir(common::root())
             .output()
@@ -379,7 +383,7 @@ fn y4m_frames_give_the_same_markers_as_stills() {
     );
     // The same stream from standard input, every 4th frame.
     let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_seamark"))
+    let mut child = common::seamark_cli()
         .args([
             "detect",
             "--dict",

@@ -1,15 +1,19 @@
 //! The `seamark preprocess` command: every operation writes the PNG the library computes, bad
 //! parameters exit with status 2 and a message, nothing is left behind on failure.
 
+// These tests run the `seamark` binary as a child process: WASI has no processes, so they are
+// left out of the wasm32-wasip1 suite (README, "Targets and their tests").
+#![cfg(not(target_os = "wasi"))]
+
 mod common;
 
 use image::GrayImage;
 use seamark::preprocess as pp;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_seamark"))
+    common::seamark_cli()
         .args(args)
         .output()
         .expect("run seamark")

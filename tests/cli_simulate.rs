@@ -1,10 +1,16 @@
 //! `seamark simulate`: the files it writes, and its errors.
 
+// These tests run the `seamark` binary as a child process: WASI has no processes, so they are
+// left out of the wasm32-wasip1 suite (README, "Targets and their tests").
+#![cfg(not(target_os = "wasi"))]
+
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_seamark"))
+    common::seamark_cli()
         .args(args)
         .output()
         .expect("run seamark")

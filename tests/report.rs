@@ -2,14 +2,18 @@
 //! clear errors for bad input, the figures parse as SVG, rig summaries, and the whole chain
 //! `seamark simulate` → `detect` with several methods → `report` checked against the truth.
 
+// These tests run the `seamark` binary as a child process: WASI has no processes, so they are
+// left out of the wasm32-wasip1 suite (README, "Targets and their tests").
+#![cfg(not(target_os = "wasi"))]
+
 mod common;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn seamark(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_seamark"))
+    common::seamark_cli()
         .args(args)
         .current_dir(dir)
         .output()

@@ -14,11 +14,11 @@ use seamark::pose::{parse_rig_file, rig_pose};
 use seamark::{Detector, DetectorParameters, PredefinedDictionary};
 use serde::Deserialize;
 use serde_json::Value;
-use std::process::Command;
 
 use common::OracleCamera as Cam;
 
 /// The camera as an OpenCV FileStorage YAML file.
+#[cfg_attr(target_os = "wasi", allow(dead_code))] // only the CLI tests use it
 fn camera_yaml(c: &Cam) -> String {
     let mut d = c.dist.clone();
     if d.is_empty() {
@@ -183,6 +183,8 @@ fn seamark_detects_the_rendered_rigs_as_opencv_does() {
     assert!(rendered >= 16, "{rendered} rendered rigs");
 }
 
+// Runs the `seamark` binary: not on WASI, which has no processes.
+#[cfg(not(target_os = "wasi"))]
 #[test]
 fn detect_rig_writes_opencvs_pose_into_each_record() {
     let dir = std::env::temp_dir().join(format!("seamark-rig-cli-{}", std::process::id()));
@@ -200,7 +202,7 @@ fn detect_rig_writes_opencvs_pose_into_each_record() {
         let image = common::root()
             .join("tests/fixtures")
             .join(case.image.as_ref().unwrap());
-        let out = Command::new(env!("CARGO_BIN_EXE_seamark"))
+        let out = common::seamark_cli()
             .args(["detect", "--dict", &case.dictionary, "--camera"])
             .arg(&cam)
             .arg("--rig")
@@ -234,6 +236,8 @@ fn detect_rig_writes_opencvs_pose_into_each_record() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+// Runs the `seamark` binary: not on WASI, which has no processes.
+#[cfg(not(target_os = "wasi"))]
 #[test]
 fn detect_rig_rejects_bad_rigs_and_reports_null_without_rig_markers() {
     let dir = std::env::temp_dir().join(format!("seamark-rig-bad-{}", std::process::id()));
@@ -250,7 +254,7 @@ fn detect_rig_rejects_bad_rigs_and_reports_null_without_rig_markers() {
     let run = |rig_text: &str, extra: &[&str]| {
         let rig = dir.join("rig.json");
         std::fs::write(&rig, rig_text).unwrap();
-        Command::new(env!("CARGO_BIN_EXE_seamark"))
+        common::seamark_cli()
             .args(["detect", "--dict", &case.dictionary, "--camera"])
             .arg(&cam)
             .arg("--rig")

@@ -15,6 +15,57 @@ pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The `seamark` binary (`CARGO_BIN_EXE_seamark`) as a [`std::process::Command`], started
+/// through the target's runner when the tests run under one (qemu-user for the emulated
+/// aarch64 suite). Every test that runs the CLI starts it here.
+///
+/// Cargo starts the test binaries through the runner but tells them nothing about it, and the
+/// CLI is built for the same target, so it must go through the same runner ("Exec format
+/// error" otherwise). The runner is `SEAMARK_TEST_RUNNER` when set (a command and its
+/// arguments, split on whitespace as cargo splits runners; empty for none), otherwise the value
+/// of cargo's own `CARGO_TARGET_<TRIPLE>_RUNNER` for the target these tests were built for,
+/// which is how `.ci/run` sets it (`CARGO_TARGET_AARCH64_UNKNOWN_LINUX_MUSL_RUNNER=qemu-aarch64`).
+/// A runner set only in a `.cargo/config.toml` is not seen: set `SEAMARK_TEST_RUNNER` then.
+///
+/// WASI has no processes, so the tests that use this are not built for `target_os = "wasi"`.
+#[cfg(not(target_os = "wasi"))]
+pub fn seamark_cli() -> std::process::Command {
+    // `option_env!`: the other test files, which include this module too, still build without
+    // the binary (feature `cli` off).
+    let binary = option_env!("CARGO_BIN_EXE_seamark").expect("the seamark binary (feature cli)");
+    let runner = std::env::var("SEAMARK_TEST_RUNNER")
+        .or_else(|_| std::env::var(cargo_runner_variable()))
+        .unwrap_or_default();
+    let mut words = runner.split_whitespace();
+    match words.next() {
+        Some(program) => {
+            let mut command = std::process::Command::new(program);
+            command.args(words).arg(binary);
+            command
+        }
+        None => std::process::Command::new(binary),
+    }
+}
+
+/// `CARGO_TARGET_<TRIPLE>_RUNNER` for the (Linux) target these tests were built for, e.g.
+/// `CARGO_TARGET_AARCH64_UNKNOWN_LINUX_MUSL_RUNNER`.
+#[cfg(not(target_os = "wasi"))]
+fn cargo_runner_variable() -> String {
+    let abi = if cfg!(target_env = "musl") {
+        "_MUSL"
+    } else if cfg!(target_env = "gnu") {
+        "_GNU"
+    } else {
+        ""
+    };
+    format!(
+        "CARGO_TARGET_{}_UNKNOWN_{}{abi}_RUNNER",
+        std::env::consts::ARCH,
+        std::env::consts::OS
+    )
+    .to_ascii_uppercase()
+}
+
 /// `tests/fixtures/golden/<name>`.
 pub fn golden_path(name: &str) -> PathBuf {
     root().join("tests/fixtures/golden").join(name)
