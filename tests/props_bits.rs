@@ -305,7 +305,9 @@ proptest! {
         let id = (id_seed % dict.len() as u64) as usize;
         let n = dict.marker_size();
         let cap = capacity(dict);
-        let k = if extra { cap + 1 } else { (flip_seed as usize >> 32) % (cap + 1) };
+        // The high word, shifted as a u64: on 32-bit targets (wasm32) `flip_seed as usize >> 32`
+        // would shift a 32-bit value by 32.
+        let k = if extra { cap + 1 } else { (flip_seed >> 32) as usize % (cap + 1) };
         let mut bits = dict.marker_bits(id, rotation);
         for f in distinct_cells(flip_seed, n, k) {
             bits[f] ^= 1;

@@ -2,6 +2,10 @@
 //! never detected in more frames than were counted, every marker of a method is counted over the
 //! same frames without truth, and with truth the range table sums to the detection table.
 
+// `seamark::report` is the `report` feature, which the wasm32-wasip1 suite leaves out: plotters
+// 0.3.7 compiles its ab_glyph text for no wasm32 target.
+#![cfg(feature = "report")]
+
 use proptest::prelude::*;
 use seamark::report::tables::{detection_rows, range_rows};
 use seamark::report::{Counting, RangeBins, Truth, parse_dataset};
