@@ -34,6 +34,7 @@ pub mod dictionary;
 mod error;
 pub mod geometry;
 pub mod io;
+mod math;
 pub mod method;
 pub mod params;
 pub mod polygon;

@@ -25,8 +25,8 @@ OUT_DIR/truth.json: per image its file, days since deployment, water, light, sen
 compression parameters, and per marker the dictionary, id, kind (flat or 3d), enclosure
 shape, side (m), corners (OpenCV's order: top-left, top-right, bottom-right, bottom-left;
 pixel centres at integer coordinates), range (m), view angle, rvec / tvec and fouling level.
-The same seed and options give the same files with the same seamark build (exp, pow and
-ln come from the platform's maths library, which may round differently elsewhere).")]
+The same seed and options give the same files, on every target (exp, pow, ln, sin and cos
+are correctly rounded, not the platform's maths library's).")]
 pub struct Args {
     /// Seed of the set: it decides the camera and every scene.
     #[arg(long)]

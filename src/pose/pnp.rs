@@ -17,6 +17,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::Error;
+use crate::math;
 
 use super::camera::{Camera, ImagePoint};
 use super::rotation::{
@@ -732,7 +733,7 @@ fn levmarq_refine(
     };
     let err_norm = |param: &V6| residual_norm(camera, object_points, image, param);
     let step = |prev: &V6, jtj: &M6, jte: &V6, lambda_lg10: i32| -> V6 {
-        let lambda = (f64::from(lambda_lg10) * std::f64::consts::LN_10).exp();
+        let lambda = math::exp(f64::from(lambda_lg10) * std::f64::consts::LN_10);
         let mut a = *jtj;
         for i in 0..6 {
             a[(i, i)] *= 1.0 + lambda;

@@ -36,6 +36,7 @@
 // Numeric code: indices follow the formulas (and OpenCV's code) it implements.
 #![allow(clippy::needless_range_loop)]
 
+use crate::math;
 use nalgebra::Matrix3;
 
 /// A 3×3 matrix, row-major: `m[row][col]`.
@@ -76,7 +77,7 @@ fn rodrigues_to_matrix_impl(rvec: [f64; 3], want_jacobian: bool) -> (Mat3, Rodri
         }
         return (IDENTITY, jac);
     }
-    let (s, c) = theta.sin_cos();
+    let (s, c) = math::sin_cos(theta);
     let c1 = 1.0 - c;
     let itheta = 1.0 / theta;
     let (x, y, z) = (rvec[0] * itheta, rvec[1] * itheta, rvec[2] * itheta);
@@ -155,7 +156,7 @@ pub fn orthonormal_to_rodrigues_opencv(r: &Mat3) -> [f64; 3] {
     let mut v = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
     let s = ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) * 0.25).sqrt();
     let c = ((r[0][0] + r[1][1] + r[2][2] - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let theta = c.acos();
+    let theta = math::acos(c);
     if s < 1e-5 {
         if c > 0.0 {
             return [0.0; 3];
@@ -190,7 +191,7 @@ pub fn orthonormal_to_rodrigues(r: &Mat3) -> [f64; 3] {
     let v = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
     let s = 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let c = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0);
-    let theta = s.atan2(c);
+    let theta = math::atan2(s, c);
     if c > -0.5 {
         // θ < 2π/3: rvec = v/2 · θ/sin θ; θ/sin θ → 1 as θ → 0 (1 + θ²/6 + …).
         let k = if s < 1e-8 {
@@ -312,7 +313,7 @@ pub fn quaternion_from_rodrigues(rvec: [f64; 3]) -> [f64; 4] {
             0.5 - theta2 / 48.0,
         )
     } else {
-        let (s, c) = (0.5 * theta).sin_cos();
+        let (s, c) = math::sin_cos(0.5 * theta);
         (c, s / theta)
     };
     canonical_quaternion([w, rvec[0] * k, rvec[1] * k, rvec[2] * k])
@@ -330,7 +331,7 @@ pub fn rodrigues_from_quaternion(q: [f64; 4]) -> [f64; 3] {
     if vn < 1e-300 {
         return [0.0; 3];
     }
-    let theta = 2.0 * vn.atan2(q[0]);
+    let theta = 2.0 * math::atan2(vn, q[0]);
     let k = theta / vn;
     [q[1] * k, q[2] * k, q[3] * k]
 }
@@ -367,7 +368,7 @@ pub fn rotation_angle_between(a: &Mat3, b: &Mat3) -> f64 {
     let v = [d[2][1] - d[1][2], d[0][2] - d[2][0], d[1][0] - d[0][1]];
     let s = 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let c = 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0);
-    s.atan2(c)
+    math::atan2(s, c)
 }
 
 /// The largest deviation of `rᵀ·r` from the identity (0 for an exact rotation).

@@ -7,6 +7,7 @@
 //! shape (lines), so the figures survive grey-scale printing.
 
 use crate::Error;
+use crate::math;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -407,7 +408,7 @@ pub fn nice_max(max: f64) -> f64 {
     if !(max.is_finite() && max > 0.0) {
         return 1.0;
     }
-    let p = 10f64.powf(max.log10().floor());
+    let p = math::pow(10.0, math::log10(max).floor());
     for m in [1.0, 2.0, 5.0, 10.0] {
         if m * p >= max * 1.0001 {
             return m * p;

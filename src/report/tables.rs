@@ -14,6 +14,7 @@
 use super::records::{Dataset, FrameRecord};
 use super::truth::{FrameList, PresentMarker, Truth};
 use crate::Error;
+use crate::math;
 use std::collections::BTreeSet;
 
 /// How frames are counted.
@@ -398,7 +399,7 @@ pub fn rotation_spread(q: &[[f64; 4]]) -> f64 {
         .iter()
         .map(|x| {
             let dot: f64 = (0..4).map(|k| x[k] * mean[k]).sum::<f64>().abs().min(1.0);
-            let angle = 2.0 * dot.acos();
+            let angle = 2.0 * math::acos(dot);
             angle * angle
         })
         .sum();

@@ -10,6 +10,7 @@
 
 use super::model::{MarkerModel, Surface, V3, facing, plane_t};
 use super::noise;
+use crate::math;
 use crate::pose::{Camera, Pose};
 use nalgebra::Matrix3;
 
@@ -266,7 +267,7 @@ impl<'a> Caster<'a> {
             if cos_i > 0.0 && beam > 0.0 && !self.occluded(p + normal * 1e-5, sp) {
                 for (c, ec) in e.iter_mut().enumerate() {
                     *ec += s.intensity * beam * cos_i / (dist * dist)
-                        * (-w.attenuation[c] * dist).exp();
+                        * math::exp(-w.attenuation[c] * dist);
                 }
             }
         }
@@ -275,7 +276,7 @@ impl<'a> Caster<'a> {
         for c in 0..3 {
             let e_c = e[c] + w.ambient[c] * sky * ambient_occlusion;
             let direct = albedo[c] * e_c / std::f64::consts::PI;
-            let trans = (-w.attenuation[c] * t).exp();
+            let trans = math::exp(-w.attenuation[c] * t);
             out[c] = direct * trans + veil[c] * (1.0 - trans);
         }
         out
@@ -316,7 +317,7 @@ impl<'a> Caster<'a> {
 /// half-angle, falling smoothly to 0 at the half-angle.
 fn cone(s: &Spotlight, dir: V3) -> f64 {
     let cos = dir.dot(&v3(s.direction));
-    let (c_out, c_in) = (s.half_angle.cos(), (s.half_angle * 0.5).cos());
+    let (c_out, c_in) = (math::cos(s.half_angle), math::cos(s.half_angle * 0.5));
     if cos <= c_out {
         0.0
     } else if cos >= c_in {

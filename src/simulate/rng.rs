@@ -1,8 +1,11 @@
 //! The simulator's random numbers: SplitMix64 (Steele, Lea and Flood, "Fast splittable
 //! pseudorandom number generators", OOPSLA 2014), the same generator as the test corpus's random
 //! images. The uniform draws are integer arithmetic and exact conversions, the same on every
-//! target; what is computed from them with `exp`, `ln`, `cos` or `powf` uses the platform's maths
-//! library, so a scene is a pure function of its seed for a given build.
+//! target, and so is what is computed from them with `exp`, `ln`, `cos` or `pow` (`crate::math`:
+//! correctly rounded, not the platform's maths library), so a scene is a pure function of its seed
+//! on every target.
+
+use crate::math;
 
 /// A SplitMix64 stream.
 #[derive(Debug, Clone)]
@@ -60,13 +63,13 @@ impl Rng {
     pub fn normal(&mut self) -> f64 {
         let u1 = 1.0 - self.unit(); // (0, 1]
         let u2 = self.unit();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        (-2.0 * math::ln(u1)).sqrt() * math::cos(std::f64::consts::TAU * u2)
     }
 
     /// A log-uniform value in `[lo, hi)` (`0 < lo < hi`): scale parameters spread evenly over
     /// orders of magnitude.
     pub fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        (self.uniform(lo.ln(), hi.ln())).exp()
+        math::exp(self.uniform(math::ln(lo), math::ln(hi)))
     }
 }
 

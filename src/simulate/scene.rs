@@ -10,9 +10,10 @@ use super::rng::Rng;
 use super::sensor::{self, Sensor};
 use crate::Error;
 use crate::dictionary::PredefinedDictionary;
+use crate::math;
 use crate::pose::{Camera, Distortion, Pose};
 use image::RgbImage;
-use nalgebra::{Matrix3, Rotation3, Unit};
+use nalgebra::Matrix3;
 use serde_json::{Value, json};
 
 /// The kinds of marker a set may contain.
@@ -86,6 +87,31 @@ pub struct SimulatedImage {
     pub truth: Value,
     /// The scene that was rendered.
     pub scene: Scene,
+}
+
+/// The rotation by `angle` about `axis` (normalised here): nalgebra's
+/// `Rotation3::from_axis_angle`, term for term, with [`math::sin_cos`] in place of the platform's
+/// sine and cosine (which differ between C libraries).
+fn axis_angle(axis: V3, angle: f64) -> Matrix3<f64> {
+    if angle == 0.0 {
+        return Matrix3::identity();
+    }
+    let u = axis.normalize();
+    let (ux, uy, uz) = (u.x, u.y, u.z);
+    let (sqx, sqy, sqz) = (ux * ux, uy * uy, uz * uz);
+    let (sin, cos) = math::sin_cos(angle);
+    let one_m_cos = 1.0 - cos;
+    Matrix3::new(
+        sqx + (1.0 - sqx) * cos,
+        ux * uy * one_m_cos - uz * sin,
+        ux * uz * one_m_cos + uy * sin,
+        ux * uy * one_m_cos + uz * sin,
+        sqy + (1.0 - sqy) * cos,
+        uy * uz * one_m_cos - ux * sin,
+        ux * uz * one_m_cos - uy * sin,
+        uy * uz * one_m_cos + ux * sin,
+        sqz + (1.0 - sqz) * cos,
+    )
 }
 
 fn rotation_matrix(r: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -217,7 +243,7 @@ impl Simulation {
         };
         let days = o.days.unwrap_or_else(|| rng.uniform(0.0, 60.0));
         let growth_days = rng.uniform(20.0, 80.0);
-        let site_fouling = 1.0 - (-days / growth_days).exp();
+        let site_fouling = 1.0 - math::exp(-days / growth_days);
         let blur_sigma = (0.3 + turbidity * rng.uniform(0.03, 0.25)) * (w / 1280.0).max(0.25);
         let sensor = json!({
             "blur_sigma_px": round(blur_sigma, 3),
@@ -258,13 +284,12 @@ impl Simulation {
             let perp = {
                 let a = if view.x.abs() < 0.9 { V3::x() } else { V3::y() };
                 let p = view.cross(&a).normalize();
-                Rotation3::from_axis_angle(&Unit::new_normalize(view), tilt_axis_angle) * p
+                axis_angle(view, tilt_axis_angle) * p
             };
-            let normal = Rotation3::from_axis_angle(&Unit::new_normalize(perp), tilt) * (-view);
+            let normal = axis_angle(perp, tilt) * (-view);
             // Structure frame: z = normal, y = world up (the camera rolls about its axis).
             let roll = rng.uniform(-0.6, 0.6);
-            let cam_up = Rotation3::from_axis_angle(&Unit::new_normalize(V3::z()), roll)
-                * V3::new(0.0, -1.0, 0.0);
+            let cam_up = axis_angle(V3::z(), roll) * V3::new(0.0, -1.0, 0.0);
             let y_s = (cam_up - normal * cam_up.dot(&normal)).normalize();
             let x_s = y_s.cross(&normal);
             let r_s = Matrix3::from_columns(&[x_s, y_s, normal]);
@@ -309,7 +334,7 @@ impl Simulation {
                     let a = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
                     let gap =
                         prev.footprint_radius() + model.footprint_radius() + rng.uniform(0.03, 0.3);
-                    poff + V3::new(a.cos() * gap, a.sin() * gap, 0.0)
+                    poff + V3::new(math::cos(a) * gap, math::sin(a) * gap, 0.0)
                 };
                 let too_close = placed.iter().any(|(m, off, _)| {
                     (off - offset).norm() < m.footprint_radius() + model.footprint_radius()
@@ -334,9 +359,7 @@ impl Simulation {
                 .iter()
                 .enumerate()
                 .map(|(i, (m, off, mroll))| {
-                    let r_m = r_s
-                        * Rotation3::from_axis_angle(&Unit::new_normalize(V3::z()), *mroll)
-                            .into_inner();
+                    let r_m = r_s * axis_angle(V3::z(), *mroll);
                     let t_m = origin + r_s * (off + V3::new(0.0, 0.0, m.standoff()));
                     PlacedMarker {
                         model: m.clone(),
@@ -505,7 +528,7 @@ impl Simulation {
             "side_m": round(m.model.side, 4),
             "corners": px.iter().map(|p| [round(p[0], 3), round(p[1], 3)]).collect::<Vec<_>>(),
             "range_m": round(m.pose.distance(), 4),
-            "view_angle_deg": round(cos_view.clamp(-1.0, 1.0).acos().to_degrees(), 2),
+            "view_angle_deg": round(math::acos(cos_view.clamp(-1.0, 1.0)).to_degrees(), 2),
             "rvec": m.pose.rvec.map(|v| round(v, 6)),
             "tvec": m.pose.tvec.map(|v| round(v, 6)),
             "fouling": round(m.fouling, 3),
@@ -536,7 +559,7 @@ impl Simulation {
         for f in 0..frames {
             let s = f as f64 / (frames - 1) as f64;
             let tau = std::f64::consts::TAU;
-            let sway = |a: f64, fr: f64, ph: f64| a * target.norm() * (tau * fr * s + ph).sin();
+            let sway = |a: f64, fr: f64, ph: f64| a * target.norm() * math::sin(tau * fr * s + ph);
             let centre =
                 target * (approach * s) + V3::x() * sway(ax, fx, px) + V3::y() * sway(ay, fy, py);
             // Look at the target, keeping the first view's up (−y).

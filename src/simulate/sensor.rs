@@ -4,6 +4,7 @@
 
 use super::render::Rgb;
 use super::rng::Rng;
+use crate::math;
 use image::RgbImage;
 
 /// The camera's optics and electronics after the ray caster.
@@ -26,7 +27,7 @@ fn gaussian_blur(px: &mut [Rgb], w: usize, h: usize, sigma: f64) {
     }
     let r = (3.0 * sigma).ceil() as isize;
     let mut k: Vec<f64> = (-r..=r)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+        .map(|i| math::exp(-(i * i) as f64 / (2.0 * sigma * sigma)))
         .collect();
     let s: f64 = k.iter().sum();
     k.iter_mut().for_each(|v| *v /= s);
@@ -74,7 +75,7 @@ fn add_snow(px: &mut [Rgb], w: usize, h: usize, per_mpx: f64, white: f64, rng: &
                 }
                 let fx = x as f64 - cx;
                 let fy = y as f64 - cy;
-                let a = (-(fx * fx + fy * fy) / (2.0 * radius * radius)).exp();
+                let a = math::exp(-(fx * fx + fy * fy) / (2.0 * radius * radius));
                 let p = &mut px[y as usize * w + x as usize];
                 for c in p.iter_mut() {
                     *c += level * a;
@@ -90,7 +91,7 @@ fn srgb(v: f64) -> f64 {
     if v <= 0.003_130_8 {
         12.92 * v
     } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
+        1.055 * math::pow(v, 1.0 / 2.4) - 0.055
     }
 }
 

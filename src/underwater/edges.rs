@@ -9,6 +9,7 @@
 //! the edge. Near the corners blur rounds the outline, so the sides are sampled between 15 % and
 //! 85 % of their length only.
 
+use crate::math;
 use image::GrayImage;
 
 /// Bilinear grey level at `(x, y)`, `None` outside the image.
@@ -43,8 +44,8 @@ fn fit_line(points: &[[f64; 2]]) -> Option<[f64; 3]> {
         syy += dy * dy;
     }
     // The direction is the principal axis; the normal is perpendicular to it.
-    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let (a, b) = (-angle.sin(), angle.cos());
+    let angle = 0.5 * math::atan2(2.0 * sxy, sxx - syy);
+    let (a, b) = (-math::sin(angle), math::cos(angle));
     Some([a, b, a * mx + b * my])
 }
 
