@@ -203,8 +203,9 @@ mod tests {
     #[test]
     fn coefficients_are_libpngs() {
         assert_eq!((RC, GC, BC), (9797, 19234, 3737));
-        assert_eq!(reciprocal(45_455), 219_999);
-        assert_eq!(reciprocal(219_999), 45_455);
+        // 1e10 / 45455 = 219 997.8 and back: 1e10 / 219 998 = 45 454.95.
+        assert_eq!(reciprocal(45_455), 219_998);
+        assert_eq!(reciprocal(219_998), 45_455);
         assert!(!significant(100_000) && !significant(104_999) && significant(45_455));
     }
 

@@ -32,7 +32,9 @@ pub fn root() -> &'static Path {
 pub fn seamark_cli() -> std::process::Command {
     // `option_env!`: the other test files, which include this module too, still build without
     // the binary (feature `cli` off).
-    let binary = option_env!("CARGO_BIN_EXE_seamark").expect("the seamark binary (feature cli)");
+    let Some(binary) = option_env!("CARGO_BIN_EXE_seamark") else {
+        panic!("the seamark binary is not built (feature cli)");
+    };
     let runner = std::env::var("SEAMARK_TEST_RUNNER")
         .or_else(|_| std::env::var(cargo_runner_variable()))
         .unwrap_or_default();
