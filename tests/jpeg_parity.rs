@@ -125,6 +125,18 @@ fn check_all(cases: &[Case]) -> (usize, Vec<String>) {
     (compared, bad)
 }
 
+/// [`check_all`], failing with every mismatch listed; returns the number of reads compared.
+fn assert_all_identical(cases: &[Case]) -> usize {
+    let (compared, bad) = check_all(cases);
+    assert!(
+        bad.is_empty(),
+        "{} of {compared} reads differ from OpenCV's:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
+    compared
+}
+
 fn jpeg_golden() -> JpegGolden {
     common::read_golden("jpeg.json")
 }
@@ -132,26 +144,14 @@ fn jpeg_golden() -> JpegGolden {
 #[test]
 fn every_imwrite_setting_decodes_byte_identical_both_ways() {
     let g = jpeg_golden();
-    let (compared, bad) = check_all(&g.cases);
-    assert!(
-        bad.is_empty(),
-        "{} of {compared} reads differ from OpenCV's:\n{}",
-        bad.len(),
-        bad.join("\n")
-    );
+    let compared = assert_all_identical(&g.cases);
     assert!(compared >= 800, "only {compared} reads compared");
 }
 
 #[test]
 fn fixture_jpegs_decode_byte_identical_both_ways_with_exif_orientation() {
     let g = jpeg_golden();
-    let (compared, bad) = check_all(&g.fixtures);
-    assert!(
-        bad.is_empty(),
-        "{} of {compared} reads differ from OpenCV's:\n{}",
-        bad.len(),
-        bad.join("\n")
-    );
+    let compared = assert_all_identical(&g.fixtures);
     let rotated = g
         .fixtures
         .iter()
@@ -289,13 +289,7 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
 #[test]
 fn png_reads_are_byte_identical_both_ways() {
     let g: PngGolden = common::read_golden("png_read.json");
-    let (compared, bad) = check_all(&g.cases);
-    assert!(
-        bad.is_empty(),
-        "{} of {compared} reads differ from OpenCV's:\n{}",
-        bad.len(),
-        bad.join("\n")
-    );
+    let compared = assert_all_identical(&g.cases);
     assert!(compared >= 140, "only {compared} reads compared");
 }
 
