@@ -1,4 +1,4 @@
-#!/usr/bin/env node
+#!/usr/bin/env -S node --single-threaded
 // Runs a wasm32-wasip1 program under Node's built-in WASI (node:wasi, preview1): the cargo runner
 // for that target (.cargo/config.toml), so `cargo test --target wasm32-wasip1` runs the test
 // binaries and doc tests here.
@@ -12,6 +12,11 @@
 // starts at "/", so the repository is also preopened as "."). Nothing else of the host file system
 // is visible: no temporary directory, and WASI preview 1 has no processes or threads either. The
 // exit status is the program's (a Rust panic aborts the wasm instance: status 134 as natively).
+//
+// `--single-threaded` (no background GC or compiler threads): Node 20's V8 otherwise crashes at
+// random (SIGSEGV or SIGBUS, or "Check failed: concurrent_marking_handle_ ...") when a
+// `memory.grow` from running wasm code reports external memory and that finalises a concurrent
+// GC under the wasm frames (tests/pyramid_parity.rs: about one run in two, 0 of 16 with the flag).
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 import process from 'node:process';
