@@ -806,3 +806,250 @@ fn read_flag_chooses_the_opencv_read_of_the_file() {
         }
     }
 }
+
+/// The header line and the frames (`FRAME` line and planes) of samples/clip.y4m (4:2:0).
+fn clip_parts() -> (Vec<u8>, Vec<Vec<u8>>) {
+    let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
+    let header_end = clip.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let frame_len = "FRAME\n".len() + 320 * 240 * 3 / 2;
+    let frames: Vec<Vec<u8>> = clip[header_end..]
+        .chunks(frame_len)
+        .map(<[u8]>::to_vec)
+        .collect();
+    assert!(
+        frames
+            .iter()
+            .all(|f| f.len() == frame_len && f.starts_with(b"FRAME\n"))
+    );
+    (clip[..header_end].to_vec(), frames)
+}
+
+#[test]
+fn each_frames_record_is_on_stdout_before_the_next_frame_arrives() {
+    // A camera slower than detection: frame k's record must be readable before frame k+1 is
+    // written (records are flushed one by one), and --realtime drops nothing then.
+    use std::io::{BufRead, BufReader, Write};
+    let (header, frames) = clip_parts();
+    let dir = temp_dir("live");
+    for realtime in [false, true] {
+        let summary = dir.join(format!("summary-{realtime}.json"));
+        let mut cmd = common::seamark_cli();
+        cmd.args(["detect", "--dict", "4x4_50", "-q", "--summary-json"])
+            .arg(&summary);
+        if realtime {
+            cmd.arg("--realtime");
+        }
+        let mut child = cmd
+            .arg("-")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        let stdout = BufReader::new(child.stdout.take().unwrap());
+        let (tx, rx) = std::sync::mpsc::channel();
+        let lines = std::thread::spawn(move || {
+            for line in stdout.lines() {
+                let _ = tx.send(line.unwrap());
+            }
+        });
+        stdin.write_all(&header).unwrap();
+        for (k, frame) in frames.iter().take(5).enumerate() {
+            stdin.write_all(frame).unwrap();
+            stdin.flush().unwrap();
+            // Generous: emulated targets are slow; the point is that it comes before frame k+1.
+            let line = rx
+                .recv_timeout(std::time::Duration::from_secs(300))
+                .unwrap_or_else(|_| panic!("no record for frame {k} (realtime {realtime})"));
+            let v: Value = serde_json::from_str(&line).unwrap();
+            assert_eq!(v["frame"], k as u64, "realtime {realtime}: {line}");
+            assert!(v["markers"].is_array(), "{line}");
+        }
+        drop(stdin);
+        assert!(child.wait().unwrap().success());
+        lines.join().unwrap();
+        let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        assert_eq!(
+            (s["video_frames"].as_u64(), s["dropped"].as_u64()),
+            (Some(5), Some(0))
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn realtime_keeps_up_with_a_fast_stream_and_a_closed_stdout_ends_cleanly() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let (header, frames) = clip_parts();
+    // The whole clip at pipe speed, eight times over (160 frames) with one worker: detection
+    // falls behind, so frames are dropped, yet every record is in order and the last frame is
+    // processed.
+    let mut stream = header.clone();
+    for _ in 0..8 {
+        for f in &frames {
+            stream.extend_from_slice(f);
+        }
+    }
+    let n = 8 * frames.len() as u64;
+    let dir = temp_dir("realtime");
+    let summary = dir.join("summary.json");
+    let mut child = common::seamark_cli()
+        .args(["detect", "--dict", "4x4_50", "-q", "-j", "1", "--realtime"])
+        .arg("--summary-json")
+        .arg(&summary)
+        .arg("-")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let bytes = stream.clone();
+    let writer = std::thread::spawn(move || stdin.write_all(&bytes));
+    let mut out = String::new();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut out)
+        .unwrap();
+    assert!(child.wait().unwrap().success());
+    writer.join().unwrap().unwrap();
+    let frames_seen: Vec<u64> = out
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).unwrap()["frame"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert!(
+        frames_seen.windows(2).all(|f| f[0] < f[1]),
+        "{frames_seen:?}"
+    );
+    assert_eq!(
+        frames_seen.last(),
+        Some(&(n - 1)),
+        "the newest frame is processed"
+    );
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let dropped = s["dropped"].as_u64().unwrap();
+    assert_eq!(frames_seen.len() as u64 + dropped, n, "{s}");
+
+    // A reader that goes away after one record (`| head -1`): the run ends at once, status 0,
+    // nothing on stderr.
+    let mut child = common::seamark_cli()
+        .args(["detect", "--dict", "4x4_50", "-q", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || {
+        // Fails with a broken pipe once seamark has stopped: that is expected.
+        let _ = stdin.write_all(&stream);
+    });
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("\"frame\":0"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn max_pixels_refuses_bombs_and_big_frames_before_decoding() {
+    let dir = temp_dir("max-pixels");
+    // A 1×1 PGM whose header claims 50000×50000: an error record, the other file goes on.
+    std::fs::write(dir.join("a_bomb.pgm"), b"P5\n50000 50000\n255\n\0").unwrap();
+    std::fs::copy(
+        common::root().join("tests/fixtures/images/formats/fmt_pgm.pgm"),
+        dir.join("b_good.pgm"),
+    )
+    .unwrap();
+    let out = seamark(&["detect", "--dict", "4x4_50", "-q", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let recs = records(&out);
+    assert_eq!(recs.len(), 2);
+    let e = recs[0]["error"].as_str().unwrap();
+    assert!(
+        e.contains("50000x50000 is 2500000000 pixels, over the limit of 134217728 pixels"),
+        "{e}"
+    );
+    assert!(recs[1]["markers"].is_array());
+    // A lower limit refuses the clip's 320×240 frames from the stream header.
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "-q",
+        "--max-pixels",
+        "70000",
+        "samples/clip.y4m",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let recs = records(&out);
+    assert_eq!(recs.len(), 1, "{recs:?}");
+    assert!(
+        recs[0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("(76800 pixels) exceeds the limit of 70000"),
+        "{:?}",
+        recs[0]
+    );
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "-q",
+        "--max-pixels",
+        "76800",
+        "samples/clip.y4m",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // A camera file larger than the text limit is refused unread (a sparse 17 MiB file).
+    let big = dir.join("huge.yml");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(17 << 20)
+        .unwrap();
+    let out = seamark(&[
+        "detect",
+        "--dict",
+        "4x4_50",
+        "-q",
+        "--camera",
+        big.to_str().unwrap(),
+        "--marker-length",
+        "0.1",
+        "samples/clip.y4m",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out)
+            .contains("the file is too large (17825792 bytes, the limit is 16777216 bytes)"),
+        "{}",
+        stderr(&out)
+    );
+    // preprocess has the same limit.
+    let out = seamark(&[
+        "preprocess",
+        "invert",
+        "--max-pixels",
+        "10",
+        dir.join("b_good.pgm").to_str().unwrap(),
+        dir.join("out.png").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("over the limit of 10 pixels"),
+        "{}",
+        stderr(&out)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -13,7 +13,8 @@
 //! 2. Items are produced in input order: each still is one [`WorkItem`] carrying its path
 //!    ([`Payload::Still`]; the closure decodes it, in parallel); each kept frame of a y4m stream
 //!    is one item carrying its luma plane ([`Payload::Frame`]), frames `0, N, 2N, …` with
-//!    `--every N`. A stream that cannot be opened or has a bad header, a stream with no frames
+//!    `--every N`; with `--realtime` a frame still waiting when a newer one arrives is dropped
+//!    (counted, no record; see [`pipeline::run_ordered_latest`]). A stream that cannot be opened or has a bad header, a stream with no frames
 //!    and a truncated or corrupt frame each become one error record (frame number included
 //!    where known) without calling the closure; the rest of that stream is abandoned, the other
 //!    inputs go on.
@@ -67,7 +68,7 @@ use super::summary::Summary;
 use image::{GrayImage, RgbImage};
 use indicatif::ProgressDrawTarget;
 use seamark::annotate;
-use seamark::y4m::Y4mReader;
+use seamark::y4m::{Y4mLimits, Y4mReader};
 use std::io::{self, BufReader, IsTerminal, Read, Write};
 use std::ops::ControlFlow;
 use std::panic::{self, AssertUnwindSafe};
@@ -107,6 +108,23 @@ pub struct BatchArgs {
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub every: u64,
 
+    /// Live camera: when detection falls behind a video stream, skip frames instead of queueing
+    /// them. The stream is read as fast as it arrives; when a worker is free it takes the
+    /// newest frame and older waiting ones are dropped (never more than one waits). Records say
+    /// their `frame`; the summary counts `dropped`. Stills and error records are never dropped.
+    /// Meant for pipes from a camera: a file is read as fast as the disk allows, so most of its
+    /// frames would be dropped. Without it every frame is processed.
+    #[arg(long)]
+    pub realtime: bool,
+
+    /// Largest image or video frame accepted, in pixels: checked against each file's or
+    /// stream's header before anything is decoded or allocated, so a damaged or hostile file
+    /// (a decompression bomb) is an error record, not gigabytes of memory. Image files larger
+    /// than 8 bytes a pixel plus 16 MiB are refused unread.
+    #[arg(long, value_name = "N", default_value_t = seamark::io::limits::DEFAULT_MAX_PIXELS,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_pixels: u64,
+
     /// Write one annotated PNG per image (`<name>.png`) or per processed frame
     /// (`<name>_f<frame>.png`) into DIR (created if needed): outlines, ids, pose axes.
     #[arg(long, value_name = "DIR")]
@@ -133,6 +151,8 @@ impl BatchArgs {
         BatchOptions {
             jobs: self.jobs.map_or(0, |j| j as usize),
             every: self.every,
+            realtime: self.realtime,
+            max_pixels: self.max_pixels,
             format: self.format,
             pose_columns,
             annotate: self.annotate.clone(),
@@ -151,6 +171,11 @@ pub struct BatchOptions {
     pub jobs: usize,
     /// Keep video frames whose index is a multiple of this (≥ 1).
     pub every: u64,
+    /// Drop video frames when detection is behind the stream (`--realtime`).
+    pub realtime: bool,
+    /// Largest video frame, in pixels (`--max-pixels`; stills are checked by the work's
+    /// decoder).
+    pub max_pixels: u64,
     /// Output format.
     pub format: Format,
     /// CSV pose columns.
@@ -172,6 +197,8 @@ impl Default for BatchOptions {
         BatchOptions {
             jobs: 0,
             every: 1,
+            realtime: false,
+            max_pixels: seamark::io::limits::DEFAULT_MAX_PIXELS,
             format: Format::Jsonl,
             pose_columns: false,
             annotate: None,
@@ -306,6 +333,7 @@ struct Items<'a> {
     inputs: &'a [Input],
     next_input: usize,
     every: u64,
+    y4m_limits: Y4mLimits,
     annotate_dir: Option<&'a Path>,
     stdin: Option<Box<dyn Read + Send>>,
     stream: Option<Stream>,
@@ -439,7 +467,7 @@ impl Iterator for Items<'_> {
                             }
                         },
                     };
-                    match Y4mReader::new(source) {
+                    match Y4mReader::with_limits(source, self.y4m_limits) {
                         Ok(reader) => self.stream = Some(Stream { input: i, reader }),
                         Err(e) => return Some(self.failed(i, None, None, e.to_string())),
                     }
@@ -588,6 +616,7 @@ where
     let mut records = 0u64;
     let mut output_failures = 0u64;
     let mut fatal: Option<String> = None;
+    let mut dropped = 0u64;
     let mut header_result = Ok(());
     if options.format == Format::Csv {
         header_result = csv.write_header(stdout).and_then(|()| stdout.flush());
@@ -609,11 +638,19 @@ where
             inputs: &inputs,
             next_input: 0,
             every: options.every,
+            y4m_limits: Y4mLimits {
+                max_pixels: options.max_pixels,
+                ..Y4mLimits::default()
+            },
             annotate_dir: options.annotate.as_deref(),
             stdin,
             stream: None,
         };
         let mut config = PipelineConfig::with_jobs(options.jobs);
+        if options.realtime {
+            // No frame queued behind a busy worker: one per worker, the newest in the mailbox.
+            config.max_in_flight = config.jobs;
+        }
         if let Some(m) = options.max_in_flight {
             config.max_in_flight = m.max(1);
         }
@@ -649,10 +686,31 @@ where
             flow
         };
         let work = &work;
-        if let Err(e) = pipeline::run_ordered(config, items, |p| process(p, work), emit) {
-            fatal = Some(e);
+        let process = |p| process(p, work);
+        let run = if options.realtime {
+            // Only frames waiting for a worker may be dropped; stills and error records not.
+            let is_frame = |p: &Prepared| {
+                matches!(
+                    p,
+                    Prepared::Work(
+                        WorkItem {
+                            payload: Payload::Frame(_),
+                            ..
+                        },
+                        _
+                    )
+                )
+            };
+            pipeline::run_ordered_latest(config, items, is_frame, process, emit).map(|r| r.dropped)
+        } else {
+            pipeline::run_ordered(config, items, process, emit).map(|_| 0)
+        };
+        match run {
+            Ok(d) => dropped = d,
+            Err(e) => fatal = Some(e),
         }
     }
+    summary.dropped = dropped;
     progress.finish();
     summary.elapsed_s = started.elapsed().as_secs_f64();
 

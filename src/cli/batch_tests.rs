@@ -419,6 +419,76 @@ fn a_long_stream_is_read_only_a_few_frames_ahead() {
 }
 
 #[test]
+fn realtime_drops_frames_behind_the_stream_and_keeps_errors() {
+    // 60 frames read at memory speed, 4 ms of work per frame: the reader is far ahead.
+    let (w, h, n) = (64u32, 48u32, 60u64);
+    let mut bytes = y4m_bytes(n, w, h);
+    // A truncated 61st frame: its error record must not be dropped.
+    bytes.extend_from_slice(b"FRAME\n");
+    bytes.extend_from_slice(&[0u8; 100]);
+    let dir = TempDir::new("realtime");
+    let summary_json = dir.path().join("s.json");
+    let opts = BatchOptions {
+        realtime: true,
+        summary: true,
+        summary_json: Some(summary_json.clone()),
+        ..options(2)
+    };
+    let mut out = Vec::new();
+    let mut err = Vec::new();
+    let io = BatchIo {
+        stdout: &mut out,
+        stderr: &mut err,
+        stdin: Some(Box::new(io::Cursor::new(bytes))),
+        progress: None,
+    };
+    let report = run_batch_io(&["-".into()], &opts, io, |item| {
+        std::thread::sleep(Duration::from_millis(4));
+        fake(item, true)
+    });
+    let (out, err) = (
+        String::from_utf8(out).unwrap(),
+        String::from_utf8(err).unwrap(),
+    );
+    let recs = jsonl(&out);
+    let frames: Vec<u64> = recs.iter().map(|v| v["frame"].as_u64().unwrap()).collect();
+    assert!(frames.windows(2).all(|f| f[0] < f[1]), "{frames:?}");
+    let last = recs.last().unwrap();
+    assert_eq!(
+        last["frame"], n,
+        "the truncated frame's error is the last record"
+    );
+    assert!(
+        last["error"].as_str().unwrap().contains("truncated"),
+        "{last}"
+    );
+    assert_eq!(
+        frames[frames.len() - 2],
+        n - 1,
+        "the newest frame is processed"
+    );
+    let s = &report.summary;
+    assert!(s.dropped > n / 2, "{s:?}");
+    assert_eq!(s.video_frames + s.dropped, n);
+    assert_eq!((s.failures, report.exit_code), (1, 2));
+    let j: Value = serde_json::from_str(&fs::read_to_string(&summary_json).unwrap()).unwrap();
+    assert_eq!(j["dropped"], s.dropped);
+    assert!(
+        err.contains(&format!("dropped       {} video frames", s.dropped)),
+        "{err}"
+    );
+    // Without --realtime the same stream keeps every frame.
+    let (r, out, _) = run(
+        &["-".into()],
+        &options(2),
+        Some(Box::new(io::Cursor::new(y4m_bytes(n, w, h)))),
+        true,
+    );
+    assert_eq!((r.summary.video_frames, r.summary.dropped), (n, 0));
+    assert_eq!(jsonl(&out).len() as u64, n);
+}
+
+#[test]
 fn csv_rows_equal_markers() {
     let t = TempDir::new("batch-csv");
     corpus(t.path());
@@ -717,6 +787,9 @@ fn batch_flags_parse() {
         "--summary-json",
         "s.json",
         "--quiet",
+        "--realtime",
+        "--max-pixels",
+        "5000",
         "v.y4m",
     ])
     .unwrap();
@@ -726,6 +799,8 @@ fn batch_flags_parse() {
         BatchOptions {
             jobs: 3,
             every: 10,
+            realtime: true,
+            max_pixels: 5000,
             format: Format::Csv,
             pose_columns: true,
             annotate: Some("ann".into()),
@@ -739,4 +814,5 @@ fn batch_flags_parse() {
     assert!(T::try_parse_from(["x", "--every", "0", "a"]).is_err());
     assert!(T::try_parse_from(["x", "--jobs", "0", "a"]).is_err());
     assert!(T::try_parse_from(["x", "--format", "xml", "a"]).is_err());
+    assert!(T::try_parse_from(["x", "--max-pixels", "0", "a"]).is_err());
 }

@@ -173,7 +173,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let dictionary = PredefinedDictionary::from_name(&args.dict)?;
     let mut params = DetectorParameters::default();
     if let Some(path) = &args.params_file {
-        let text = std::fs::read_to_string(path)
+        let text = seamark::io::limits::read_text_file(path)
             .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
         params.read_opencv_file(&text, &path.display().to_string())?;
     }
@@ -213,7 +213,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let rig = match &args.rig {
         None => None,
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = seamark::io::limits::read_text_file(path)
                 .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
             let rig = pose::parse_rig_file(&text, &path.display().to_string())?;
             check_rig_dictionary(&rig, &dictionary, &path.display().to_string())?;
@@ -235,7 +235,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             ));
         }
         (Some(path), true) => {
-            let text = std::fs::read_to_string(path)
+            let text = seamark::io::limits::read_text_file(path)
                 .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
             Intrinsics::File(pose::parse_camera_file(&text, &path.display().to_string())?)
         }
@@ -252,12 +252,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let marker_length = args.marker_length.unwrap_or(0.0);
     let options = args.batch.options(args.marker_length.is_some());
     let dictionary_name = dictionary.name();
-    let decode_params = super::inputs::decode_params(args.read);
+    let decode_params = super::inputs::decode_params(args.read, args.batch.max_pixels);
+    let max_pixels = args.batch.max_pixels;
 
     let code = batch::run_batch(&args.batch.paths, &options, |item: WorkItem| {
         let (gray, capture_time, bytes) = match item.payload {
             Payload::Still(path) => {
-                let bytes = std::fs::read(&path).map_err(|e| format!("cannot read: {e}"))?;
+                let bytes = super::inputs::read_image_file(&path, max_pixels)
+                    .map_err(|e| format!("cannot read: {e}"))?;
                 let decoded = seamark::decode::decode_with(&bytes, &decode_params)
                     .map_err(|e| e.to_string())?;
                 let time = decoded.capture_time().map(|t| t.to_string());

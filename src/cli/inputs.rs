@@ -413,10 +413,21 @@ impl ReadArg {
     }
 }
 
-/// Decode parameters for `--read` (none: JPEG read as grayscale, other formats as colour).
-pub fn decode_params(read: Option<ReadArg>) -> seamark::decode::DecodeParams {
+/// Decode parameters for `--read` (none: JPEG read as grayscale, other formats as colour) and
+/// `--max-pixels`.
+pub fn decode_params(read: Option<ReadArg>, max_pixels: u64) -> seamark::decode::DecodeParams {
     seamark::decode::DecodeParams {
         read: read.map(ReadArg::read),
+        max_pixels,
         ..seamark::decode::DecodeParams::default()
     }
+}
+
+/// Reads a still image file whole, refusing one too large for `max_pixels` unread
+/// ([`seamark::io::limits::max_image_file_bytes`]).
+pub fn read_image_file(path: &Path, max_pixels: u64) -> std::io::Result<Vec<u8>> {
+    seamark::io::limits::read_file_limited(
+        path,
+        seamark::io::limits::max_image_file_bytes(max_pixels),
+    )
 }

@@ -24,12 +24,20 @@
 //! - **Panics** in the work are caught and re-raised on the calling thread after the pool has
 //!   drained (the batch layer catches them earlier, per item, and turns them into error
 //!   records).
+//! - **Real time** ([`run_ordered_latest`], `--realtime`): a live camera does not wait. A
+//!   reader thread pulls items as fast as the source delivers them into a one-item mailbox;
+//!   the producer takes the mailbox's item whenever a token is free. An item still in the
+//!   mailbox when a newer one arrives is *dropped* if both are droppable (video frames), so the
+//!   workers always get the newest frame and nothing queues up: at most `max_in_flight + 2`
+//!   items exist (in flight, in the mailbox, being read). Items that must not be lost (error
+//!   records, stills) wait in the mailbox instead.
 
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::panic::{self, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex, mpsc};
+use std::time::Duration;
 
 /// How many threads, and how many items may be in flight at once.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,12 +73,76 @@ pub fn run_ordered<T, R, I, W, E>(
     config: PipelineConfig,
     items: I,
     work: W,
-    mut emit: E,
+    emit: E,
 ) -> Result<u64, String>
 where
     I: Iterator<Item = T> + Send,
     T: Send,
     R: Send,
+    W: Fn(T) -> R + Sync,
+    E: FnMut(R) -> ControlFlow<()>,
+{
+    run(config, items, None::<fn(&T) -> bool>, work, emit).map(|r| r.emitted)
+}
+
+/// What a [`run_ordered_latest`] run did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LatestRun {
+    /// Results emitted.
+    pub emitted: u64,
+    /// Droppable items that were replaced by a newer one before a worker was free.
+    pub dropped: u64,
+}
+
+/// [`run_ordered`] for a live source: `items` is read as fast as it delivers, and when every
+/// worker is busy the newest item waits while an older waiting one is dropped if
+/// both are `droppable` (see "Real time" in the module documentation). Items that are not
+/// droppable are never dropped: the reader waits for them to be taken.
+pub fn run_ordered_latest<T, R, I, D, W, E>(
+    config: PipelineConfig,
+    items: I,
+    droppable: D,
+    work: W,
+    emit: E,
+) -> Result<LatestRun, String>
+where
+    I: Iterator<Item = T> + Send,
+    T: Send,
+    R: Send,
+    D: Fn(&T) -> bool + Send + Sync,
+    W: Fn(T) -> R + Sync,
+    E: FnMut(R) -> ControlFlow<()>,
+{
+    run(config, items, Some(droppable), work, emit)
+}
+
+/// The one-item hand-over between the reader and the producer of [`run_ordered_latest`].
+struct Mailbox<T> {
+    slot: Mutex<MailboxState<T>>,
+    changed: Condvar,
+}
+
+struct MailboxState<T> {
+    item: Option<T>,
+    /// The reader has finished (end of the items, or stopped).
+    done: bool,
+}
+
+/// How long a wait on the mailbox lasts before the stop flag is looked at again.
+const STOP_POLL: Duration = Duration::from_millis(20);
+
+fn run<T, R, I, D, W, E>(
+    config: PipelineConfig,
+    items: I,
+    droppable: Option<D>,
+    work: W,
+    mut emit: E,
+) -> Result<LatestRun, String>
+where
+    I: Iterator<Item = T> + Send,
+    T: Send,
+    R: Send,
+    D: Fn(&T) -> bool + Send + Sync,
     W: Fn(T) -> R + Sync,
     E: FnMut(R) -> ControlFlow<()>,
 {
@@ -95,17 +167,41 @@ where
     let pool_ref = &pool;
 
     let mut emitted = 0u64;
+    let dropped = AtomicU64::new(0);
+    let dropped_ref = &dropped;
+    let mailbox = Mailbox {
+        slot: Mutex::new(MailboxState {
+            item: None,
+            done: false,
+        }),
+        changed: Condvar::new(),
+    };
+    let mailbox = &mailbox;
     let mut panic_payload = None;
     std::thread::scope(|s| {
         let producer = s.spawn(move || {
-            let mut items = items;
+            // Direct: the producer pulls each item itself, after taking its token. Latest: a
+            // reader thread pulls them into the mailbox and the producer takes from it.
+            let (mut direct, reader) = match droppable {
+                None => (Some(items), None),
+                Some(droppable) => {
+                    let reader = s.spawn(move || {
+                        read_into(items, &droppable, mailbox, stop_ref, dropped_ref)
+                    });
+                    (None, Some(reader))
+                }
+            };
+            let mut next_item = || match &mut direct {
+                Some(items) => items.next(),
+                None => take_from(mailbox, stop_ref),
+            };
             pool_ref.in_place_scope(|scope| {
                 let mut seq = 0u64;
                 loop {
                     if stop_ref.load(Ordering::Relaxed) || token_tx.send(()).is_err() {
                         break;
                     }
-                    let Some(item) = items.next() else { break };
+                    let Some(item) = next_item() else { break };
                     let tx = result_tx.clone();
                     let n = seq;
                     scope.spawn(move |_| {
@@ -118,6 +214,12 @@ where
                 // `result_tx` is dropped here; the channel closes when the last task is done.
                 drop(result_tx);
             });
+            // Stopped early: the reader must not wait for a taker that is gone.
+            stop_ref.store(true, Ordering::Relaxed);
+            mailbox.changed.notify_all();
+            if let Some(Err(p)) = reader.map(|r| r.join()) {
+                panic::resume_unwind(p);
+            }
         });
 
         let mut pending: BTreeMap<u64, Outcome<R>> = BTreeMap::new();
@@ -154,7 +256,78 @@ where
     if let Some(p) = panic_payload {
         panic::resume_unwind(p);
     }
-    Ok(emitted)
+    Ok(LatestRun {
+        emitted,
+        dropped: dropped.load(Ordering::Relaxed),
+    })
+}
+
+/// The reader of [`run_ordered_latest`]: pulls every item into the mailbox. A droppable item
+/// replaces a droppable one still waiting there (counted in `dropped`); otherwise it waits for
+/// the waiting one to be taken.
+fn read_into<T, I, D>(
+    items: I,
+    droppable: &D,
+    mailbox: &Mailbox<T>,
+    stop: &AtomicBool,
+    dropped: &AtomicU64,
+) where
+    I: Iterator<Item = T>,
+    D: Fn(&T) -> bool,
+{
+    let finish = || {
+        mailbox.slot.lock().unwrap_or_else(|e| e.into_inner()).done = true;
+        mailbox.changed.notify_all();
+    };
+    for item in items {
+        // Only a newer droppable item replaces a waiting droppable one; anything else waits
+        // for the slot to be taken (an error record after a frame keeps the frame).
+        let replaces = droppable(&item);
+        let mut state = mailbox.slot.lock().unwrap_or_else(|e| e.into_inner());
+        while state
+            .item
+            .as_ref()
+            .is_some_and(|waiting| !(replaces && droppable(waiting)))
+        {
+            if stop.load(Ordering::Relaxed) {
+                drop(state);
+                return finish();
+            }
+            state = match mailbox.changed.wait_timeout(state, STOP_POLL) {
+                Ok((g, _)) => g,
+                Err(e) => e.into_inner().0,
+            };
+        }
+        if state.item.replace(item).is_some() {
+            dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        drop(state);
+        mailbox.changed.notify_all();
+        if stop.load(Ordering::Relaxed) {
+            return finish();
+        }
+    }
+    finish();
+}
+
+/// The producer's side of the mailbox: the next item, or `None` once the reader is done and
+/// the mailbox empty, or when the run stops.
+fn take_from<T>(mailbox: &Mailbox<T>, stop: &AtomicBool) -> Option<T> {
+    let mut state = mailbox.slot.lock().unwrap_or_else(|e| e.into_inner());
+    loop {
+        if let Some(item) = state.item.take() {
+            drop(state);
+            mailbox.changed.notify_all();
+            return Some(item);
+        }
+        if state.done || stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        state = match mailbox.changed.wait_timeout(state, STOP_POLL) {
+            Ok((g, _)) => g,
+            Err(e) => e.into_inner().0,
+        };
+    }
 }
 
 #[cfg(test)]
@@ -295,6 +468,126 @@ mod tests {
         });
         let p = r.unwrap_err();
         assert_eq!(p.downcast_ref::<&str>().copied(), Some("boom at 7"));
+    }
+
+    /// An item that counts itself live from creation to drop.
+    struct Tracked<'a> {
+        i: u64,
+        live: &'a AtomicUsize,
+    }
+
+    impl Drop for Tracked<'_> {
+        fn drop(&mut self) {
+            self.live.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+
+    #[test]
+    fn latest_drops_waiting_frames_but_never_the_others_or_the_last() {
+        let (n, max) = (300u64, 3usize);
+        let live = AtomicUsize::new(0);
+        let peak = AtomicUsize::new(0);
+        // A fast source (an item every 0.2 ms) and slow work (3 ms): most must be dropped.
+        let items = (0..n).map(|i| {
+            std::thread::sleep(Duration::from_micros(200));
+            let now = live.fetch_add(1, Ordering::SeqCst) + 1;
+            peak.fetch_max(now, Ordering::SeqCst);
+            Tracked { i, live: &live }
+        });
+        let mut out = Vec::new();
+        let run = run_ordered_latest(
+            PipelineConfig {
+                jobs: 2,
+                max_in_flight: max,
+            },
+            items,
+            // Every 50th item stands for a still or an error record: never dropped.
+            |t: &Tracked| !t.i.is_multiple_of(50),
+            |t| {
+                std::thread::sleep(Duration::from_millis(3));
+                t.i
+            },
+            |i| {
+                out.push(i);
+                ControlFlow::Continue(())
+            },
+        )
+        .unwrap();
+        assert_eq!(run.emitted, out.len() as u64);
+        assert_eq!(run.emitted + run.dropped, n, "{run:?}");
+        assert!(run.dropped > n / 2, "{run:?}");
+        assert!(out.windows(2).all(|w| w[0] < w[1]), "input order: {out:?}");
+        for k in (0..n).step_by(50) {
+            assert!(out.contains(&k), "item {k} must not be dropped: {out:?}");
+        }
+        assert_eq!(out.last(), Some(&(n - 1)), "the newest item is processed");
+        let p = peak.load(Ordering::SeqCst);
+        assert!(p <= max + 2, "{p} items alive, limit {}", max + 2);
+        assert_eq!(live.load(Ordering::SeqCst), 0);
+    }
+
+    #[test]
+    fn latest_keeps_every_item_of_a_source_slower_than_the_work() {
+        let items = (0..40u64).inspect(|_| std::thread::sleep(Duration::from_millis(4)));
+        let mut out = Vec::new();
+        let run = run_ordered_latest(
+            PipelineConfig::with_jobs(2),
+            items,
+            |_| true,
+            |i| i * 3,
+            |r| {
+                out.push(r);
+                ControlFlow::Continue(())
+            },
+        )
+        .unwrap();
+        assert_eq!(run.dropped, 0);
+        assert_eq!(out, (0..40).map(|i| i * 3).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn latest_stops_when_emit_breaks_and_reraises_panics() {
+        let pulled = AtomicUsize::new(0);
+        let items = (0..100_000u64).inspect(|_| {
+            pulled.fetch_add(1, Ordering::SeqCst);
+            std::thread::sleep(Duration::from_micros(50));
+        });
+        let mut got = 0;
+        let run = run_ordered_latest(
+            PipelineConfig::with_jobs(2),
+            items,
+            |_| true,
+            |i| i,
+            |_| {
+                got += 1;
+                if got == 3 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
+        )
+        .unwrap();
+        assert_eq!(run.emitted, 3);
+        assert!(pulled.load(Ordering::SeqCst) < 100_000);
+        let r = panic::catch_unwind(|| {
+            run_ordered_latest(
+                PipelineConfig::with_jobs(2),
+                0..20u64,
+                |_| false,
+                |i| {
+                    if i == 7 {
+                        panic!("boom at 7");
+                    }
+                    i
+                },
+                |_| ControlFlow::Continue(()),
+            )
+        });
+        assert_eq!(
+            r.unwrap_err().downcast_ref::<&str>().copied(),
+            Some("boom at 7")
+        );
     }
 
     #[test]

@@ -20,6 +20,11 @@ pub struct Io {
     /// [default: grayscale for JPEG, color for every other format].
     #[arg(long, value_enum, value_name = "READ")]
     read: Option<super::inputs::ReadArg>,
+    /// Largest image accepted, in pixels, checked against the file's header before decoding (a
+    /// decompression bomb is an error, not an allocation).
+    #[arg(long, value_name = "N", default_value_t = seamark::io::limits::DEFAULT_MAX_PIXELS,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
 }
 
 #[derive(ClapArgs, Debug)]
@@ -155,10 +160,14 @@ enum Op {
     MethodNormalize(Io),
 }
 
-fn read_gray(path: &Path, read: Option<super::inputs::ReadArg>) -> Result<GrayImage, CliError> {
-    let bytes = std::fs::read(path)
+fn read_gray(
+    path: &Path,
+    read: Option<super::inputs::ReadArg>,
+    max_pixels: u64,
+) -> Result<GrayImage, CliError> {
+    let bytes = super::inputs::read_image_file(path, max_pixels)
         .map_err(|e| CliError::Message(format!("cannot read {}: {e}", path.display())))?;
-    let d = seamark::decode::decode_with(&bytes, &super::inputs::decode_params(read))
+    let d = seamark::decode::decode_with(&bytes, &super::inputs::decode_params(read, max_pixels))
         .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
     Ok(d.image)
 }
@@ -262,7 +271,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     // Check the parameters on a 1×1 image first, so that bad parameters are reported before the
     // input is read (and whatever the input).
     result(&GrayImage::new(1, 1))?;
-    let gray = read_gray(&io.input, io.read)?;
+    let gray = read_gray(&io.input, io.read, io.max_pixels)?;
     let out = result(&gray)?;
     if let Op::Otsu { .. } = args.op {
         println!("otsu level {}", pp::otsu_level(&gray));

@@ -71,7 +71,8 @@ fn named(arg: &str) -> (Option<String>, PathBuf) {
 }
 
 fn read(path: &Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|e| CliError::Message(format!("{}: {e}", path.display())))
+    seamark::io::limits::read_text_file(path)
+        .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))
 }
 
 fn command_line() -> String {

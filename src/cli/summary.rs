@@ -5,13 +5,16 @@
 //! `--every` are not items). *Processed* items are those without an error; *failures* those with
 //! one (an unreadable file, a bad stream header or a truncated frame each count once). For each
 //! id, `detected` counts the processed items in which it was found at least once (an id seen
-//! twice in one image counts once) and `percent = 100 · detected / processed`.
+//! twice in one image counts once) and `percent = 100 · detected / processed`. With
+//! `--realtime`, `dropped` counts the video frames skipped because detection was behind the
+//! stream (they are not items either; 0 without `--realtime`).
 //!
 //! `--summary` prints [`Summary::write_table`] on stderr; `--summary-json FILE` writes
 //! [`Summary::to_json`] as one JSON object, atomically:
 //! ```text
 //! {"inputs": 3, "items": 120, "processed": 118, "failures": 2, "images": 2, "video_frames": 116,
-//!  "markers": [{"id": 7, "detected": 100, "percent": 84.7457627118644}], "elapsed_s": 3.2}
+//!  "dropped": 0, "markers": [{"id": 7, "detected": 100, "percent": 84.7457627118644}],
+//!  "elapsed_s": 3.2}
 //! ```
 //! (`markers` sorted by id; `elapsed_s` the run's wall time.)
 
@@ -31,6 +34,8 @@ pub struct Summary {
     pub video_frames: u64,
     /// Failed items.
     pub failures: u64,
+    /// Video frames skipped by `--realtime` (not items).
+    pub dropped: u64,
     /// Per id: processed items in which it was detected.
     pub detected: BTreeMap<u32, u64>,
     /// Wall time of the run in seconds.
@@ -97,6 +102,7 @@ impl Summary {
             "failures": self.failures,
             "images": self.images,
             "video_frames": self.video_frames,
+            "dropped": self.dropped,
             "markers": markers,
             "elapsed_s": (self.elapsed_s * 1000.0).round() / 1000.0,
         })
@@ -114,6 +120,13 @@ impl Summary {
             self.video_frames,
             self.failures
         )?;
+        if self.dropped > 0 {
+            writeln!(
+                w,
+                "  dropped       {} video frames (--realtime: detection was behind the stream)",
+                self.dropped
+            )?;
+        }
         let rate = if self.elapsed_s > 0.0 {
             format!(", {:.1} items/s", self.items() as f64 / self.elapsed_s)
         } else {

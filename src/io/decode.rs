@@ -177,6 +177,11 @@ pub struct DecodeParams {
     /// Which OpenCV read to reproduce; `None` (the default): [`Read::Grayscale`] for JPEG,
     /// [`Read::Color`] for every other format.
     pub read: Option<Read>,
+    /// Largest image accepted, in pixels (default
+    /// [`DEFAULT_MAX_PIXELS`](crate::io::limits::DEFAULT_MAX_PIXELS)): checked against the
+    /// header's dimensions before any pixel is decoded, so a decompression bomb is an error,
+    /// not an allocation.
+    pub max_pixels: u64,
 }
 
 impl Default for DecodeParams {
@@ -184,6 +189,7 @@ impl Default for DecodeParams {
         DecodeParams {
             apply_orientation: true,
             read: None,
+            max_pixels: crate::io::limits::DEFAULT_MAX_PIXELS,
         }
     }
 }
@@ -233,6 +239,16 @@ pub fn decode_with(bytes: &[u8], params: &DecodeParams) -> Result<Decoded, Error
                 .into(),
         ));
     }
+    let (width, height) = dimensions(bytes, format)?;
+    let pixels = width as u64 * height as u64;
+    if pixels > params.max_pixels {
+        return Err(Error::Decode(format!(
+            "{}: {width}x{height} is {pixels} pixels, over the limit of {} pixels (raise it with \
+             --max-pixels if the image is genuine)",
+            format.name(),
+            params.max_pixels
+        )));
+    }
     // The decoders are not expected to panic; should one do so on hostile input, it is reported
     // as a decoding error rather than taking the caller down.
     let read = params.read_for(format);
@@ -264,6 +280,90 @@ fn exif_orientation(exif: &exif::Exif) -> Option<u16> {
         .value
         .get_uint(0)?;
     (1..=8).contains(&v).then_some(v as u16)
+}
+
+/// The image's width and height from its header alone (nothing decoded or allocated).
+fn dimensions(bytes: &[u8], format: Format) -> Result<(u32, u32), Error> {
+    if format == Format::Jpeg {
+        return crate::io::jpeg::dimensions(bytes).map_err(|e| Error::Decode(format!("JPEG: {e}")));
+    }
+    // PNG: the IHDR chunk must come first (signature, length, "IHDR", width, height). Read here
+    // rather than through the png crate, which on 32-bit targets refuses a frame whose buffer
+    // would not fit in usize before saying its size.
+    if format == Format::Png {
+        return match bytes.get(12..24) {
+            Some([b'I', b'H', b'D', b'R', w @ ..]) if w.len() == 8 => Ok((
+                u32::from_be_bytes([w[0], w[1], w[2], w[3]]),
+                u32::from_be_bytes([w[4], w[5], w[6], w[7]]),
+            )),
+            _ => Err(Error::Decode("PNG: no IHDR chunk first".into())),
+        };
+    }
+    // BMP and PNM headers are read here too, for the same reason (the image crate's decoders
+    // refuse on 32-bit targets what they could not allocate, without a size).
+    if format == Format::Bmp {
+        return bmp_dimensions(bytes).ok_or_else(|| Error::Decode("BMP: truncated header".into()));
+    }
+    if format == Format::Pnm
+        && let Some(d) = pnm_dimensions(bytes)
+    {
+        return Ok(d);
+    }
+    let f = if format == Format::Tiff {
+        image::ImageFormat::Tiff
+    } else {
+        image::ImageFormat::Pnm
+    };
+    image::ImageReader::with_format(std::io::Cursor::new(bytes), f)
+        .into_dimensions()
+        .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))
+}
+
+/// Width and height of a BMP: the info header's size at byte 14 says its kind; the 12-byte
+/// OS/2 core header has 16-bit sizes, every later one signed 32-bit (negative height: top-down).
+fn bmp_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    let u16_at = |i: usize| Some(u16::from_le_bytes(bytes.get(i..i + 2)?.try_into().ok()?));
+    let i32_at = |i: usize| Some(i32::from_le_bytes(bytes.get(i..i + 4)?.try_into().ok()?));
+    if i32_at(14)? == 12 {
+        Some((u32::from(u16_at(18)?), u32::from(u16_at(20)?)))
+    } else {
+        Some((i32_at(18)?.unsigned_abs(), i32_at(22)?.unsigned_abs()))
+    }
+}
+
+/// Width and height of a PBM/PGM/PPM (`P1`–`P6`: magic, then width and height as decimal
+/// tokens, `#` comments to the end of the line); `None` for PAM (`P7`) or anything unusual,
+/// which the image crate's header reader handles.
+fn pnm_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    if !matches!(bytes.get(..2)?, [b'P', b'1'..=b'6']) {
+        return None;
+    }
+    let mut tokens = Vec::with_capacity(2);
+    let mut i = 2;
+    while tokens.len() < 2 {
+        match *bytes.get(i)? {
+            b'#' => {
+                while *bytes.get(i)? != b'\n' {
+                    i += 1;
+                }
+            }
+            c if c.is_ascii_whitespace() => i += 1,
+            c if c.is_ascii_digit() => {
+                let start = i;
+                while bytes.get(i).is_some_and(u8::is_ascii_digit) {
+                    i += 1;
+                }
+                tokens.push(
+                    std::str::from_utf8(&bytes[start..i])
+                        .ok()?
+                        .parse::<u32>()
+                        .ok()?,
+                );
+            }
+            _ => return None,
+        }
+    }
+    Some((tokens[0], tokens[1]))
 }
 
 fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, Error> {

@@ -1,13 +1,15 @@
 //! Readers and writers: image decoding as OpenCV's `imread` does it ([`decode`], with
 //! the libjpeg-turbo-exact JPEG decoder [`jpeg`]),
 //! y4m video ([`y4m`]), OpenCV FileStorage camera and
-//! rig files ([`filestorage`]) and annotated pictures ([`annotate`]). The detector's stages never
-//! depend on this module; it depends on them only for drawing.
+//! rig files ([`filestorage`]) and annotated pictures ([`annotate`]), with the [`limits`] every
+//! reader checks before it allocates. The detector's stages never depend on this module; it
+//! depends on them only for drawing.
 
 pub mod annotate;
 pub mod decode;
 pub mod filestorage;
 pub mod jpeg;
+pub mod limits;
 pub mod png_gray;
 pub mod y4m;
 

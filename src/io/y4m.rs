@@ -398,7 +398,7 @@ impl Default for Y4mLimits {
         Y4mLimits {
             max_width: 32768,
             max_height: 32768,
-            max_pixels: 1 << 27,
+            max_pixels: crate::io::limits::DEFAULT_MAX_PIXELS,
             max_header_len: 4096,
         }
     }

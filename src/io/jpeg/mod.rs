@@ -101,6 +101,36 @@ pub fn decode_bgr(data: &[u8]) -> Result<(usize, usize, Vec<u8>), JpegError> {
     Ok((w, h, image.bgr()?))
 }
 
+/// The frame's width and height, from the markers before the frame header alone (no scan is
+/// decoded, nothing is allocated): for checking limits before decoding. Files the decoder
+/// refuses as not supported give the same error here.
+pub fn dimensions(data: &[u8]) -> Result<(u32, u32), JpegError> {
+    if data.len() < 2 || data[0] != 0xFF || data[1] != 0xD8 {
+        return Err(JpegError::Corrupt("no SOI marker".into()));
+    }
+    let mut pos = 2;
+    while let Some((marker, after)) = next_marker(data, pos) {
+        pos = after;
+        match marker {
+            0xC0..=0xC2 => {
+                let (p, _) = markers::segment(data, pos)?;
+                let f = markers::parse_frame(marker, p)?;
+                return Ok((f.width as u32, f.height as u32));
+            }
+            0xC3 => return Err(unsupported("lossless JPEG (SOF3)")),
+            0xC5..=0xC7 | 0xCD..=0xCF => {
+                return Err(unsupported("hierarchical (differential) JPEG"));
+            }
+            0xC9..=0xCC => return Err(unsupported("arithmetic-coded JPEG")),
+            0xC8 | 0xF0..=0xFD => return Err(unsupported("a JPEG extension (JPG marker)")),
+            0xD9 | 0xDA => break,
+            0xD0..=0xD7 | 0x01 | 0xD8 => {}
+            _ => pos = markers::segment(data, pos)?.1,
+        }
+    }
+    Err(JpegError::Corrupt("no frame header".into()))
+}
+
 /// Reads the headers and decodes the scans (no output conversion): for `info` only.
 pub fn info(data: &[u8]) -> Result<JpegInfo, JpegError> {
     Ok(Decoder::new(data, Want::All).run()?.info)
