@@ -1,5 +1,6 @@
-//! The whole detector on an arbitrary small image (up to 96×96) with arbitrary valid
-//! parameters, any dictionary, every method: markers or an error, never a crash or a hang.
+//! The whole detector on an arbitrary small image (up to 96×96; 40×40 for the methods that sweep
+//! 52 thresholds) with arbitrary valid parameters, any dictionary, every method: markers or an
+//! error, never a crash or a hang.
 #![no_main]
 
 use libfuzzer_sys::arbitrary::{Result, Unstructured};
@@ -16,9 +17,14 @@ fn params(u: &mut Unstructured) -> Result<DetectorParameters> {
         p.detect_inverted_marker = u.arbitrary()?;
         return Ok(p);
     }
+    // One to three threshold windows (each one a whole pass of the pipeline: more only repeat
+    // the same code), with any step and any remainder between the last window and the maximum.
+    let windows: i32 = u.int_in_range(1..=3)?;
     p.adaptive_thresh_win_size_min = u.int_in_range(3..=40)?;
-    p.adaptive_thresh_win_size_max = p.adaptive_thresh_win_size_min + u.int_in_range(0..=40)?;
     p.adaptive_thresh_win_size_step = u.int_in_range(1..=25)?;
+    p.adaptive_thresh_win_size_max = p.adaptive_thresh_win_size_min
+        + (windows - 1) * p.adaptive_thresh_win_size_step
+        + u.int_in_range(0..=p.adaptive_thresh_win_size_step - 1)?;
     p.adaptive_thresh_constant = f64::from(u.int_in_range(-400..=400)?) / 10.0;
     p.min_marker_perimeter_rate = f64::from(u.int_in_range(1..=2000)?) / 1000.0;
     p.max_marker_perimeter_rate = f64::from(u.int_in_range(1..=8000)?) / 1000.0;
@@ -61,7 +67,14 @@ fn run(u: &mut Unstructured) -> Result<()> {
         Method::Underwater,
     ])?;
     let select = *u.choose(&[Select::First, Select::Middle])?;
-    let (w, h): (u32, u32) = (u.int_in_range(0..=96)?, u.int_in_range(0..=96)?);
+    // The sweeping methods run the pipeline once per threshold (52 of them): smaller images
+    // there keep the executions per second up without leaving any of their code out.
+    let side = if matches!(method, Method::Iterative | Method::Underwater) {
+        40
+    } else {
+        96
+    };
+    let (w, h): (u32, u32) = (u.int_in_range(0..=side)?, u.int_in_range(0..=side)?);
     let pixels = (0..w * h)
         .map(|_| u.arbitrary::<u8>())
         .collect::<Result<Vec<u8>>>()?;

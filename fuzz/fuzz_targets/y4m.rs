@@ -18,9 +18,9 @@ fuzz_target!(|data: &[u8]| {
         let r = if k % 3 == 2 {
             reader.skip_frame().map(|f| f.map(|_| ()))
         } else {
-            reader.read_frame().map(|f| {
-                f.map(|f| assert_eq!((f.luma.width(), f.luma.height()), (w, h)))
-            })
+            reader
+                .read_frame()
+                .map(|f| f.map(|f| assert_eq!((f.luma.width(), f.luma.height()), (w, h))))
         };
         if !matches!(r, Ok(Some(()))) {
             break;

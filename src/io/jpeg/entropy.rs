@@ -271,6 +271,30 @@ impl<'a> BitReader<'a> {
         (rs, self.receive_extend(u32::from(rs & 15)))
     }
 
+    /// Consumes a symbol and its magnitude bits, as [`BitReader::decode_value`] does, without
+    /// computing the value; returns the symbol.
+    #[inline(always)]
+    fn skip_value(&mut self, table: &Huffman) -> u8 {
+        if self.nbits < 32 {
+            self.fill();
+        }
+        let e = table.fast[(self.acc >> (64 - FAST_BITS)) as usize];
+        let rs = if e != 0 {
+            self.consume(e & 31);
+            if e & FAST_VALUE != 0 {
+                return (e >> 8) as u8;
+            }
+            (e >> 8) as u8
+        } else {
+            self.decode(table)
+        };
+        let s = u32::from(rs & 15);
+        if s != 0 {
+            self.bits(s);
+        }
+        rs
+    }
+
     #[cold]
     fn decode_slow(&mut self, table: &Huffman) -> u8 {
         let mut len = LOOKAHEAD as usize + 1;
@@ -410,6 +434,10 @@ pub(crate) struct ScanJob<'a, 't> {
     pub(crate) layout: &'a ScanLayout,
     pub(crate) tables: &'a ScanTables<'t>,
     pub(crate) restart_interval: usize,
+    /// Per frame component: the output needs its coefficients. The bits of the others are
+    /// consumed without storing anything, and a scan of only such components is not decoded
+    /// at all (a luminance-only read of a progressive file skips the chroma AC scans).
+    pub(crate) needed: &'a [bool],
 }
 
 pub(crate) fn decode_scan(
@@ -425,6 +453,7 @@ pub(crate) fn decode_scan(
         layout,
         tables,
         restart_interval,
+        needed,
     } = *job;
     let mut reader = BitReader::new(data, start);
     let mut pred = [0i32; 4];
@@ -465,6 +494,14 @@ pub(crate) fn decode_scan(
             Kind::DcRefine => {}
         }
     }
+    if layout.comps.iter().all(|&(ci, _, _)| !needed[ci]) {
+        // Nothing in this scan reaches the output. Its entropy-coded data ends at the first
+        // marker that is not a restart marker, wherever the decoding would have stopped (a
+        // decoder stops only at markers, and after its last MCU the marker reader skips to
+        // that same marker, passing restart markers), so the caller's marker search from
+        // `start` lands where it would after decoding.
+        return Ok(start);
+    }
     for my in 0..layout.mcus_y {
         for mx in 0..layout.mcus_x {
             if restart_interval > 0 {
@@ -483,6 +520,26 @@ pub(crate) fn decode_scan(
             }
             for (i, &(ci, h, v)) in layout.comps.iter().enumerate() {
                 let (bh_n, bv_n) = if layout.single { (1, 1) } else { (h, v) };
+                if !needed[ci] && !matches!(kind, Kind::AcFirst | Kind::AcRefine) {
+                    // An interleaved scan's component the output does not need: consume its
+                    // bits, store nothing (the DC predictor only shapes values, not lengths).
+                    for _ in 0..bh_n * bv_n {
+                        match kind {
+                            Kind::Sequential => skip_block_sequential(
+                                &mut reader,
+                                tables.dc[i].unwrap_or(&empty),
+                                tables.ac[i].unwrap_or(&empty),
+                            ),
+                            Kind::DcFirst => {
+                                reader.skip_value(tables.dc[i].unwrap_or(&empty));
+                            }
+                            _ => {
+                                reader.bit();
+                            }
+                        }
+                    }
+                    continue;
+                }
                 for by in 0..bv_n {
                     for bx in 0..bh_n {
                         let (x, y) = if layout.single {
@@ -572,6 +629,22 @@ fn decode_block_sequential(
             k += 15;
         }
         k += 1;
+    }
+}
+
+/// Consumes one block of a sequential scan without storing it: the same bits as
+/// [`decode_block_sequential`].
+#[inline(always)]
+fn skip_block_sequential(r: &mut BitReader<'_>, dc: &Huffman, ac: &Huffman) {
+    r.skip_value(dc);
+    let mut k = 1usize;
+    while k < 64 {
+        let rs = r.skip_value(ac);
+        let (run, size) = (usize::from(rs >> 4), rs & 15);
+        if size == 0 && run != 15 {
+            break;
+        }
+        k += run + 1;
     }
 }
 

@@ -158,6 +158,10 @@ struct Decoder<'a> {
     restart_interval: usize,
     jfif: bool,
     adobe: Option<u8>,
+    /// Consume the bits of components the output does not need without storing them, and do
+    /// not decode scans of only such components (always, except in the test that proves the
+    /// output the same either way).
+    skip_unneeded: bool,
 }
 
 /// The decoded coefficients, before the inverse DCT, upsampling and colour conversion (done
@@ -200,6 +204,7 @@ impl<'a> Decoder<'a> {
             restart_interval: 0,
             jfif: false,
             adobe: None,
+            skip_unneeded: true,
         }
     }
 
@@ -489,6 +494,10 @@ impl<'a> Decoder<'a> {
             dc: built.iter().map(|t| t.0.as_ref()).collect(),
             ac: built.iter().map(|t| t.1.as_ref()).collect(),
         };
+        let comps_needed: Vec<bool> = comps
+            .iter()
+            .map(|c| c.needed || !self.skip_unneeded)
+            .collect();
         let (mut coefs, mut rest): (Vec<&mut Coefficients>, Vec<_>) = comps
             .iter_mut()
             .map(|c| {
@@ -503,7 +512,14 @@ impl<'a> Decoder<'a> {
                 )
             })
             .unzip();
-        let vs: Vec<usize> = f.components.iter().map(|c| c.v).collect();
+        // Block rows per MCU row: a component's v in an interleaved scan, one in a scan of one
+        // component (its MCU is one block whatever its sampling factors, T.81 A.2.2; a
+        // single-component frame may still declare h, v > 1).
+        let vs: Vec<usize> = f
+            .components
+            .iter()
+            .map(|c| if single { 1 } else { c.v })
+            .collect();
         let job = ScanJob {
             data: self.data,
             start,
@@ -512,6 +528,7 @@ impl<'a> Decoder<'a> {
             layout: &layout,
             tables: &tables,
             restart_interval: self.restart_interval,
+            needed: &comps_needed,
         };
         decode_scan(&job, &mut coefs, |my, coefs| {
             if !streaming {
@@ -523,8 +540,8 @@ impl<'a> Decoder<'a> {
                     let first = my * vs[ci];
                     let last = (first + vs[ci]).min(*blocks_h);
                     idct_rows(coef, quant, *blocks_w, first..last, plane);
+                    coef.data.fill(0);
                 }
-                coef.data.fill(0);
                 coef.first_row = (my + 1) * vs[ci];
             }
         })
@@ -749,5 +766,76 @@ impl Decoded {
             }
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The luminance-only read with every scan decoded in full, as libjpeg decodes them.
+    fn decode_luma_every_scan(data: &[u8]) -> Result<Gray, JpegError> {
+        let mut decoder = Decoder::new(data, Want::Luma);
+        decoder.skip_unneeded = false;
+        decoder.run()?.gray(Read::Grayscale)
+    }
+
+    fn fixture(name: &str) -> Vec<u8> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/images/jpeg")
+            .join(name);
+        std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    }
+
+    /// Progressive and sequential, interleaved and not, with restart intervals, every sampling.
+    const SEEDS: &[&str] = &[
+        "cross_17x9_photo_q75_s422_rst1.jpg",
+        "cross_17x9_noise_q90_s422_prog.jpg",
+        "cross_33x31_photo_q90_s411_prog.jpg",
+        "cross_33x31_photo_q95_s422_prog_rst2.jpg",
+        "cross_33x31_mixed_q75_s420_prog.jpg",
+        "cross_17x9_gradient_q90_s440_opt.jpg",
+        "cross_33x31_checker1rc_q100_s420_rst1.jpg",
+        "tiny_31x33_noise_q95_s411_prog.jpg",
+    ];
+
+    #[test]
+    fn skipping_the_chroma_bits_changes_nothing_on_whole_files() {
+        for name in SEEDS {
+            let data = fixture(name);
+            let skipped = decode_gray(&data, Read::Grayscale).expect(name);
+            assert_eq!(
+                skipped,
+                decode_luma_every_scan(&data).expect(name),
+                "{name}"
+            );
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+        /// Damaged files too (bytes overwritten, markers destroyed or made, data cut): the
+        /// skipped scans end where decoding them would, so the luminance is the same, and so is
+        /// any error.
+        #[test]
+        fn skipping_the_chroma_bits_changes_nothing_on_damaged_files(
+            seed in 0..SEEDS.len(),
+            edits in prop::collection::vec((any::<usize>(), any::<u8>(), 0u8..4), 1..6),
+        ) {
+            let mut data = fixture(SEEDS[seed]);
+            for (i, v, kind) in edits {
+                let i = i % data.len().max(1);
+                match kind {
+                    0 | 1 if i < data.len() => data[i] = v,
+                    2 if i < data.len() => data[i] = 0xFF,
+                    _ => data.truncate(i),
+                }
+            }
+            let skipped = decode_gray(&data, Read::Grayscale);
+            let full = decode_luma_every_scan(&data);
+            prop_assert_eq!(skipped.map_err(|e| e.to_string()), full.map_err(|e| e.to_string()));
+        }
     }
 }

@@ -431,9 +431,10 @@ def export_jpeg():
 
 
 def fixture_jpegs():
-    """Every JPEG already in the repository (fixtures and the bundled sample), except this stage's."""
+    """Every JPEG already in the repository (fixtures, the fuzzers' finds and the bundled sample),
+    except this stage's."""
     found = []
-    for base in ("tests/fixtures/images", "samples"):
+    for base in ("tests/fixtures/images", "tests/fixtures/fuzz", "samples"):
         for p in glob.glob(os.path.join(ROOT, base, "**", "*"), recursive=True):
             if p.lower().endswith((".jpg", ".jpeg")) and not rel(p).startswith(rel(JPEG_DIR) + "/"):
                 found.append(p)
@@ -444,9 +445,10 @@ def fixture_jpegs():
         with open(p, "rb") as f:
             data = f.read()
         entry = manifest.get(rel(p), {})
-        rec = {"file": rel(p), "source": "fixture" if entry else "sample", "name": entry.get("name"),
+        source = "fixture" if entry else "fuzz" if rel(p).startswith("tests/fixtures/fuzz/") else "sample"
+        rec = {"file": rel(p), "source": source, "name": entry.get("name"),
                "orientation": entry.get("orientation"), "file_bytes": len(data), "file_sha256": sha256(data),
-               "header": parse_jpeg(data)}
+               "header": parse_jpeg(data) if source != "fuzz" else None}  # fuzz finds: damaged on purpose
         rec.update(reads(p))
         out.append(rec)
     return out
