@@ -10,12 +10,13 @@ fuzz_target!(|data: &[u8]| {
     for read in [Read::Grayscale, Read::Color] {
         let params = DecodeParams {
             read: Some(read),
-            // 4 MP: every real fixture fits; bigger claims must be refused before allocation.
-            max_pixels: 1 << 22,
+            // 512×512: bigger claims must be refused before allocation (and a smaller image
+            // keeps the executions fast; the decoders' code does not depend on the size).
+            max_pixels: 1 << 18,
             ..DecodeParams::default()
         };
         if let Ok(d) = decode_with(data, &params) {
-            assert!(u64::from(d.image.width()) * u64::from(d.image.height()) <= 1 << 22);
+            assert!(u64::from(d.image.width()) * u64::from(d.image.height()) <= 1 << 18);
             let _ = d.capture_time();
         }
     }

@@ -7,11 +7,11 @@ use seamark::decode::Read;
 use seamark::io::jpeg;
 
 fuzz_target!(|data: &[u8]| {
-    // The decoder allocates from the frame header; keep the fuzzer's images small.
+    // The decoder allocates from the frame header; keep the fuzzer's images small (512×512 at most).
     let Ok((w, h)) = jpeg::dimensions(data) else {
         return;
     };
-    if u64::from(w) * u64::from(h) > 1 << 22 {
+    if u64::from(w) * u64::from(h) > 1 << 18 {
         return;
     }
     for read in [Read::Grayscale, Read::Color] {

@@ -10,8 +10,7 @@
 //! code (which OpenCV's x86-64 and ARM builds run) saturates: the two agree for every output of
 //! valid data (|x| < 512); here the result saturates, as the SIMD code does.
 //!
-//! The loops are jidctint.c's, including its shortcuts for columns and rows without AC terms
-//! (which give the same values as the full formula).
+//! The arithmetic is jidctint.c's; the two passes run on eight columns (rows) at once.
 
 const CONST_BITS: u32 = 13;
 const PASS1_BITS: u32 = 2;
@@ -84,39 +83,35 @@ fn limit(v: i32) -> u8 {
     (v.wrapping_add(128)).clamp(0, 255) as u8
 }
 
-/// The column pass on all eight columns at once: lane `c` of `x[k]` is the dequantised
-/// coefficient in row `k`, column `c` (the rows of the block are contiguous, so this
-/// vectorises); returns `ws[n][c]`, sample row `n` of column `c` descaled by 11 bits. The zero
-/// shortcut of jidctint.c is not needed here (it gives the same values).
+/// The 1-D kernel on eight vectors at once: lane `l` of the outputs is [`kernel`] of lane `l`
+/// of the inputs (`x[k][l]`, frequency `k`). Written as eight independent kernels over the
+/// lanes, which the compiler turns into one kernel on 8-lane vectors.
 #[inline(always)]
-fn columns(coef: &[i16; 64], quant: &[u16; 64]) -> [[i32; 8]; 8] {
-    let mut x = [[0i32; 8]; 8];
-    for k in 0..8 {
-        for c in 0..8 {
-            x[k][c] = i32::from(coef[k * 8 + c]).wrapping_mul(i32::from(quant[k * 8 + c]));
-        }
-    }
-    let mut ws = [[0i32; 8]; 8];
-    for c in 0..8 {
+fn kernel_lanes(x: &[[i32; 8]; 8]) -> [[i32; 8]; 8] {
+    let mut out = [[0i32; 8]; 8];
+    for l in 0..8 {
         let v = kernel([
-            x[0][c], x[1][c], x[2][c], x[3][c], x[4][c], x[5][c], x[6][c], x[7][c],
+            x[0][l], x[1][l], x[2][l], x[3][l], x[4][l], x[5][l], x[6][l], x[7][l],
         ]);
         for n in 0..8 {
-            ws[n][c] = descale(v[n], CONST_BITS - PASS1_BITS);
+            out[n][l] = v[n];
         }
     }
-    ws
+    out
 }
 
 /// Inverse-transforms one block (`coef` in natural order, `quant` its quantisation table in
 /// natural order) into the 8×8 samples at `out[0], out[stride], …` (8 bytes each).
 ///
-/// Columns, then rows, as jidctint.c; rows whose AC terms are all zero take its shortcut (the
-/// same values as the full formula), and so does a block without any AC coefficient.
+/// Columns, then rows, as jidctint.c, each pass on all eight columns (rows) at once: the column
+/// pass reads the block's rows as vectors (lane = column) and writes the workspace `ws[n][c]`,
+/// descaled by 11 bits; the row pass runs on its transpose (lane = row) and its results are
+/// transposed back into the output rows. jidctint.c's shortcuts for columns and rows without AC
+/// terms give the same values as the full formula, so only the block without any AC
+/// coefficient keeps its shortcut (both passes reduce to `DESCALE(DC · 2², 5)`).
 #[inline(always)]
 pub(crate) fn idct_islow(coef: &[i16; 64], quant: &[u16; 64], out: &mut [u8], stride: usize) {
     if coef[1..].iter().all(|&c| c == 0) {
-        // Both passes reduce to DESCALE(DC · 2², 5).
         let dc = i32::from(coef[0]).wrapping_mul(i32::from(quant[0]));
         let v = limit(descale(dc.wrapping_shl(PASS1_BITS), PASS1_BITS + 3));
         for line in out.chunks_mut(stride).take(8) {
@@ -124,16 +119,32 @@ pub(crate) fn idct_islow(coef: &[i16; 64], quant: &[u16; 64], out: &mut [u8], st
         }
         return;
     }
-    let ws = columns(coef, quant);
-    for (row, line) in ws.iter().zip(out.chunks_mut(stride)) {
-        let line: &mut [u8; 8] = (&mut line[..8]).try_into().expect("8 samples");
-        if row[1..].iter().all(|&v| v == 0) {
-            line.fill(limit(descale(row[0], PASS1_BITS + 3)));
-            continue;
+    let mut x = [[0i32; 8]; 8];
+    for k in 0..8 {
+        for c in 0..8 {
+            x[k][c] = i32::from(coef[k * 8 + c]).wrapping_mul(i32::from(quant[k * 8 + c]));
         }
-        let v = kernel(*row);
+    }
+    let ws = kernel_lanes(&x);
+    // Transpose, descaling: t[u][y] is frequency u of workspace row y.
+    let mut t = [[0i32; 8]; 8];
+    for u in 0..8 {
+        for y in 0..8 {
+            t[u][y] = descale(ws[y][u], CONST_BITS - PASS1_BITS);
+        }
+    }
+    let rows = kernel_lanes(&t);
+    // rows[x][y] is sample (x, y) before descaling.
+    let mut samples = [[0u8; 8]; 8];
+    for x in 0..8 {
+        for y in 0..8 {
+            samples[x][y] = limit(descale(rows[x][y], CONST_BITS + PASS1_BITS + 3));
+        }
+    }
+    for (y, line) in out.chunks_mut(stride).take(8).enumerate() {
+        let line: &mut [u8; 8] = (&mut line[..8]).try_into().expect("8 samples");
         for x in 0..8 {
-            line[x] = limit(descale(v[x], CONST_BITS + PASS1_BITS + 3));
+            line[x] = samples[x][y];
         }
     }
 }
