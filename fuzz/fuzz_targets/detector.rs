@@ -1,4 +1,4 @@
-//! The whole detector on an arbitrary small image (up to 96×96; 40×40 for the methods that sweep
+//! The whole detector on an arbitrary small image (up to 64×64; 32×32 for the methods that sweep
 //! 52 thresholds) with arbitrary valid parameters, any dictionary, every method: markers or an
 //! error, never a crash or a hang.
 #![no_main]
@@ -59,20 +59,27 @@ fn run(u: &mut Unstructured) -> Result<()> {
     let params = params(u)?;
     assert!(params.validate().is_ok(), "{params:?}");
     let dictionary = *u.choose(&PredefinedDictionary::ALL)?;
+    // The sweeping methods run the pipeline once per threshold (52 of them): chosen less often,
+    // on smaller images, they keep the executions per second up without leaving any of their
+    // code out.
     let method = *u.choose(&[
         Method::None,
+        Method::None,
+        Method::None,
         Method::Clahe,
+        Method::Clahe,
+        Method::Clahe,
+        Method::Normalize,
+        Method::Normalize,
         Method::Normalize,
         Method::Iterative,
         Method::Underwater,
     ])?;
     let select = *u.choose(&[Select::First, Select::Middle])?;
-    // The sweeping methods run the pipeline once per threshold (52 of them): smaller images
-    // there keep the executions per second up without leaving any of their code out.
     let side = if matches!(method, Method::Iterative | Method::Underwater) {
-        40
+        32
     } else {
-        96
+        64
     };
     let (w, h): (u32, u32) = (u.int_in_range(0..=side)?, u.int_in_range(0..=side)?);
     let pixels = (0..w * h)
