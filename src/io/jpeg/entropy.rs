@@ -279,11 +279,12 @@ impl<'a> BitReader<'a> {
             self.fill();
         }
         let e = table.fast[(self.acc >> (64 - FAST_BITS)) as usize];
+        if e & FAST_VALUE != 0 {
+            self.consume(e & 31);
+            return (e >> 8) as u8;
+        }
         let rs = if e != 0 {
             self.consume(e & 31);
-            if e & FAST_VALUE != 0 {
-                return (e >> 8) as u8;
-            }
             (e >> 8) as u8
         } else {
             self.decode(table)
