@@ -43,7 +43,11 @@ fn windowed_search_equals_whole_image_search() {
         ),
     ];
     let (mut runs, mut with_markers, mut with_rejected) = (0usize, 0usize, 0usize);
-    for (k, f) in common::fixtures().into_iter().enumerate() {
+    for (k, f) in common::fixtures()
+        .into_iter()
+        .step_by(common::stride())
+        .enumerate()
+    {
         let gray = common::opencv_gray(&f);
         let dict = PredefinedDictionary::from_name(&dictionary_of(&f.name))
             .expect("dictionary")
@@ -74,8 +78,15 @@ fn windowed_search_equals_whole_image_search() {
         }
     }
     eprintln!("{runs} runs, {with_markers} with markers, {with_rejected} with rejected candidates");
-    // Every fixture's 52 thresholds with the default parameters, a third with the others.
-    assert!(runs >= 83 * 52 * 5 / 3 && with_markers >= 1000 && with_rejected >= 1000);
+    // Every fixture's 52 thresholds with the default parameters, a third with the others (a
+    // share of the fixtures under a stride).
+    let stride = common::stride();
+    assert!(
+        runs >= 83 * 52 * 5 / 3 / stride
+            && with_markers >= 1000 / stride
+            && with_rejected >= 1000 / stride,
+        "{runs} runs, {with_markers} with markers, {with_rejected} with rejected (stride {stride})"
+    );
 }
 
 /// Small and thin images (down to 1×1), where the grown box reaches every border, with the

@@ -70,7 +70,8 @@ fn centre(c: &[[f32; 2]; 4]) -> [f64; 2] {
 fn no_false_marker_on_the_fixture_corpus() {
     let mut checked = 0;
     let mut found = 0;
-    for f in common::fixtures() {
+    let stride = common::stride();
+    for f in common::fixtures().into_iter().step_by(stride) {
         let path = common::root().join(format!("tests/fixtures/golden/detect/{}.json", f.name));
         let golden: Option<Value> = std::fs::read_to_string(&path)
             .ok()
@@ -111,15 +112,19 @@ fn no_false_marker_on_the_fixture_corpus() {
         checked += 1;
         found += markers.len();
     }
-    assert!(checked >= 60, "{checked} fixtures");
-    // The corpus holds hundreds of markers; a method that finds none proves nothing.
-    assert!(found >= 100, "only {found} markers found on the corpus");
+    // At least this many fixtures and markers (a share of them under a stride): the corpus
+    // holds hundreds of markers, and a method that finds none proves nothing.
+    assert!(checked >= 60 / stride, "{checked} fixtures");
+    assert!(
+        found >= 100 / stride,
+        "only {found} markers found on the corpus"
+    );
 }
 
 #[test]
 fn no_marker_in_random_images() {
     let detector = underwater(PredefinedDictionary::Dict4x4_50);
-    for i in 0..common::random_images::COUNT {
+    for i in (0..common::random_images::COUNT).step_by(common::stride()) {
         let (img, kind) = common::random_images::generate(i);
         let d = detector.detect(&img).unwrap();
         assert!(

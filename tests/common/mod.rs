@@ -133,6 +133,24 @@ pub fn fixtures() -> Vec<Fixture> {
     m.fixtures
 }
 
+/// How many of the repeated behavioural checks run: with `SEAMARK_TEST_STRIDE=N` they take every
+/// N-th fixture or generated image (`step_by(N)`), unset or 1 all of them. `.ci/run` sets 3 for
+/// the emulated suites (aarch64 under qemu-user, wasm32-wasip1 under Wasmtime), where the
+/// windowed-search equivalence and the underwater method's no-false-marker checks took ~7 of
+/// their 28 minutes; the full sets run natively in the same CI. The parity tests (goldens)
+/// never read it: every one of them runs everything on every target.
+pub fn stride() -> usize {
+    match std::env::var("SEAMARK_TEST_STRIDE") {
+        Ok(v) => v
+            .trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| n >= 1)
+            .unwrap_or_else(|| panic!("SEAMARK_TEST_STRIDE={v:?}: a whole number from 1")),
+        Err(_) => 1,
+    }
+}
+
 /// OpenCV's gray image of a fixture, as recorded in golden/gray.json.
 #[derive(Debug, Clone, Deserialize)]
 pub struct GrayGolden {
