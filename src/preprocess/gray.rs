@@ -13,7 +13,7 @@ const BY: u32 = 3735;
 const SHIFT: u32 = 15;
 
 /// OpenCV's gray value of one pixel.
-#[inline]
+#[inline(always)]
 pub fn gray_value(r: u8, g: u8, b: u8) -> u8 {
     ((u32::from(b) * BY + u32::from(g) * GY + u32::from(r) * RY + (1 << (SHIFT - 1))) >> SHIFT)
         as u8

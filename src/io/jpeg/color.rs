@@ -78,12 +78,32 @@ pub(crate) fn rgb_to_libjpeg_gray(r: u8, g: u8, b: u8) -> u8 {
 }
 
 /// A row of YCbCr → OpenCV's gray of the RGB pixel (`cvtColor(imread(IMREAD_COLOR),
-/// COLOR_BGR2GRAY)`), fused so that no BGR row is stored.
-#[inline(always)]
+/// COLOR_BGR2GRAY)`), fused so that no BGR row is stored; dispatched to AVX2 where the CPU has
+/// it (`crate::simd`): the products are 32-bit, which baseline x86-64 (SSE2) cannot multiply in
+/// vectors, so there the loop stays scalar. With AVX2 a 1080p 4:4:4 colour read takes 131.6 M
+/// instructions instead of 167.0 M (callgrind; 17 fewer per pixel).
 pub(crate) fn ycc_row_to_gray(y: &[u8], cb: &[u8], cr: &[u8], out: &mut [u8]) {
-    for (((o, &y), &cb), &cr) in out.iter_mut().zip(y).zip(cb).zip(cr) {
-        let (r, g, b) = ycc_to_rgb(y, cb, cr);
-        *o = crate::preprocess::gray::gray_value(r, g, b);
+    crate::simd::widest(YccRowToGray { y, cb, cr, out });
+}
+
+struct YccRowToGray<'a> {
+    y: &'a [u8],
+    cb: &'a [u8],
+    cr: &'a [u8],
+    out: &'a mut [u8],
+}
+
+impl crate::simd::Kernel for YccRowToGray<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, _wide: bool) {
+        // Equal lengths up front, so that the indexed loop has no bounds checks and vectorises.
+        let n = self.out.len();
+        let (y, cb, cr, out) = (&self.y[..n], &self.cb[..n], &self.cr[..n], self.out);
+        for i in 0..n {
+            let (r, g, b) = ycc_to_rgb(y[i], cb[i], cr[i]);
+            out[i] = crate::preprocess::gray::gray_value(r, g, b);
+        }
     }
 }
 
@@ -107,6 +127,37 @@ mod tests {
         assert_eq!((CR_R, CB_B, CR_G, CB_G), (91881, 116130, 46802, 22554));
         assert_eq!((R_Y, G_Y, B_Y), (19595, 38470, 7471));
         assert_eq!(R_Y + G_Y + B_Y, 65536);
+    }
+
+    /// The row kernel, dispatched (AVX2 here) and baseline, equals the per-pixel formula on
+    /// every (Y, Cb, Cr), at row lengths that leave every vector remainder.
+    #[test]
+    fn ycc_row_to_gray_is_the_pixel_formula_on_every_input() {
+        let cb: Vec<u8> = (0..65536u32).map(|i| (i >> 8) as u8).collect();
+        let cr: Vec<u8> = (0..65536u32).map(|i| i as u8).collect();
+        let (mut wide, mut base) = (vec![0u8; 65536], vec![0u8; 65536]);
+        for y in 0..=255u8 {
+            let luma = vec![y; 65536];
+            let n = 65536 - usize::from(y % 37);
+            ycc_row_to_gray(&luma, &cb, &cr, &mut wide[..n]);
+            crate::simd::baseline(YccRowToGray {
+                y: &luma,
+                cb: &cb,
+                cr: &cr,
+                out: &mut base[..n],
+            });
+            for i in 0..n {
+                let (r, g, b) = ycc_to_rgb(y, cb[i], cr[i]);
+                let want = crate::preprocess::gray::gray_value(r, g, b);
+                assert_eq!(
+                    (wide[i], base[i]),
+                    (want, want),
+                    "Y {y} Cb {} Cr {}",
+                    cb[i],
+                    cr[i]
+                );
+            }
+        }
     }
 
     #[test]
