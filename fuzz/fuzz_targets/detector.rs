@@ -1,4 +1,4 @@
-//! The whole detector on an arbitrary small image (up to 64×64; 32×32 for the methods that sweep
+//! The whole detector on an arbitrary small image (up to 64×64; 24×24 for the methods that sweep
 //! 52 thresholds) with arbitrary valid parameters, any dictionary, every method: markers or an
 //! error, never a crash or a hang.
 #![no_main]
@@ -43,7 +43,10 @@ fn params(u: &mut Unstructured) -> Result<DetectorParameters> {
     p.corner_refinement_min_accuracy = f64::from(u.int_in_range(1..=1000)?) / 1000.0;
     p.relative_corner_refinment_win_size = f32::from(u.int_in_range(0u16..=1000)?) / 1000.0;
     p.marker_border_bits = u.int_in_range(1..=3)?;
-    p.perspective_remove_pixel_per_cell = u.int_in_range(1..=12)?;
+    // The canonical image of each candidate has ((n + 2·border)·pixels per cell)² pixels: up to
+    // 8 (twice the default) keeps every rounding case of the cell sampling at 44 % of the work
+    // of 12.
+    p.perspective_remove_pixel_per_cell = u.int_in_range(1..=8)?;
     p.perspective_remove_ignored_margin_per_cell = f64::from(u.int_in_range(0..=500)?) / 1000.0;
     p.max_erroneous_bits_in_border_rate = f64::from(u.int_in_range(0..=1000)?) / 1000.0;
     p.min_otsu_std_dev = f64::from(u.int_in_range(0..=200)?) / 10.0;
@@ -61,7 +64,8 @@ fn run(u: &mut Unstructured) -> Result<()> {
     let dictionary = *u.choose(&PredefinedDictionary::ALL)?;
     // The sweeping methods run the pipeline once per threshold (52 of them): chosen less often,
     // on smaller images, they keep the executions per second up without leaving any of their
-    // code out.
+    // code out. (At 32×32 and 12 pixels per cell they took 98 % of a first run's time, most of
+    // it warping candidates: 2.6 ms per input of its corpus, 1.1 ms now, uninstrumented.)
     let method = *u.choose(&[
         Method::None,
         Method::None,
@@ -77,7 +81,7 @@ fn run(u: &mut Unstructured) -> Result<()> {
     ])?;
     let select = *u.choose(&[Select::First, Select::Middle])?;
     let side = if matches!(method, Method::Iterative | Method::Underwater) {
-        32
+        24
     } else {
         64
     };
