@@ -1,4 +1,4 @@
-//! The whole detector on an arbitrary small image (up to 64×64; 24×24 for the methods that sweep
+//! The whole detector on an arbitrary small image (up to 64×64; 20×20 for the methods that sweep
 //! 52 thresholds) with arbitrary valid parameters, any dictionary, every method: markers or an
 //! error, never a crash or a hang.
 #![no_main]
@@ -64,8 +64,11 @@ fn run(u: &mut Unstructured) -> Result<()> {
     let dictionary = *u.choose(&PredefinedDictionary::ALL)?;
     // The sweeping methods run the pipeline once per threshold (52 of them): chosen less often,
     // on smaller images, they keep the executions per second up without leaving any of their
-    // code out. (At 32×32 and 12 pixels per cell they took 98 % of a first run's time, most of
-    // it warping candidates: 2.6 ms per input of its corpus, 1.1 ms now, uninstrumented.)
+    // code out: 20 pixels still hold a 4×4 code with its border at over 3 pixels per cell, and
+    // the stages after the threshold see larger images in the other methods. (At 32×32 and 12
+    // pixels per cell they took 98 % of a first run's time, most of it warping and identifying
+    // candidates: 2.6 ms per input of its corpus, 1.1 ms at 24×24, 0.3 ms at 20×20,
+    // uninstrumented.)
     let method = *u.choose(&[
         Method::None,
         Method::None,
@@ -81,7 +84,7 @@ fn run(u: &mut Unstructured) -> Result<()> {
     ])?;
     let select = *u.choose(&[Select::First, Select::Middle])?;
     let side = if matches!(method, Method::Iterative | Method::Underwater) {
-        24
+        20
     } else {
         64
     };
