@@ -32,6 +32,7 @@ pub mod detection;
 pub mod detector;
 pub mod dictionary;
 mod error;
+pub mod generate;
 pub mod geometry;
 pub mod io;
 mod math;

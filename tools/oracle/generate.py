@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, pose, preprocess, random_images, reads, refine, rig, samples
+from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, markers, pose, preprocess, random_images, reads, refine, rig, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -22,6 +22,7 @@ STAGES = {
     "preprocess": preprocess.export,
     "samples": samples.export,
     "reads": reads.export,
+    "markers": markers.export,
 }
 
 
