@@ -108,3 +108,51 @@ fn marker_refusals_are_opencvs() {
         );
     }
 }
+
+/// Every dictionary's generated markers, on a white margin (black on white, and inverted on a
+/// black margin), are detected by seamark with their own id and corners at the marker's corners.
+#[test]
+fn generated_markers_are_detected_as_themselves() {
+    use seamark::{Detector, DetectorParameters};
+    for d in PredefinedDictionary::ALL {
+        let dict = d.get();
+        for id in [0, dict.len() / 2, dict.len() - 1] {
+            for inverted in [false, true] {
+                let side = 200u32;
+                let pad = 40u32;
+                let marker = marker_image(dict, id, side, 1).unwrap();
+                let ground = if inverted { 0u8 } else { 255 };
+                let mut img = image::GrayImage::from_pixel(
+                    side + 2 * pad,
+                    side + 2 * pad,
+                    image::Luma([ground]),
+                );
+                for (x, y, p) in marker.enumerate_pixels() {
+                    let v = if inverted { 255 - p[0] } else { p[0] };
+                    img.put_pixel(x + pad, y + pad, image::Luma([v]));
+                }
+                let params = DetectorParameters {
+                    detect_inverted_marker: inverted,
+                    ..Default::default()
+                };
+                let found = Detector::new(dict, params)
+                    .unwrap()
+                    .detect(&img)
+                    .unwrap()
+                    .markers;
+                assert_eq!(found.len(), 1, "{d} id {id} inverted {inverted}: {found:?}");
+                assert_eq!(found[0].id as usize, id, "{d} inverted {inverted}");
+                // OpenCV's corners: top-left first, clockwise, at the outer pixel edges (−0.5).
+                let (a, b) = (pad as f32 - 0.5, (pad + side) as f32 - 0.5);
+                let want = [[a, a], [b, a], [b, b], [a, b]];
+                for (c, w) in found[0].corners.iter().zip(want) {
+                    assert!(
+                        (c[0] - w[0]).abs() <= 1.0 && (c[1] - w[1]).abs() <= 1.0,
+                        "{d} id {id} inverted {inverted}: corners {:?}",
+                        found[0].corners
+                    );
+                }
+            }
+        }
+    }
+}

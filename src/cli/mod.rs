@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 mod detect;
 mod dictionaries;
+mod generate;
 mod preprocess;
 mod report;
 mod simulate;
@@ -51,6 +52,9 @@ enum Command {
     /// marker, dataset, method and range, time per method, the rig pose over the frames:
     /// seamark report [--truth FILE] [--frames FILE] --out DIR INPUT.jsonl...
     Report(report::Args),
+    /// Make markers from the same dictionaries: seamark generate marker --dict NAME --id N
+    /// --size PX [--border-bits B] [--invert] OUT.png|OUT.pgm|OUT.svg.
+    Generate(generate::Args),
 }
 
 /// A failure the CLI reports on stderr before exiting with status 2.
@@ -60,6 +64,12 @@ pub enum CliError {
     Message(String),
     /// stdout was closed by the reader (`seamark ... | head`): stop quietly.
     BrokenPipe,
+}
+
+impl From<&str> for CliError {
+    fn from(e: &str) -> Self {
+        CliError::Message(e.to_owned())
+    }
 }
 
 impl From<String> for CliError {
@@ -92,6 +102,7 @@ pub fn run() -> ExitCode {
         Command::Preprocess(args) => preprocess::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Report(args) => report::run(args),
+        Command::Generate(args) => generate::run(args),
     };
     match result {
         Ok(code) => code,

@@ -33,9 +33,7 @@ fn cells(dict: &Dictionary, id: usize, border_bits: u32) -> Result<(usize, Vec<u
     let b = usize::try_from(border_bits)
         .ok()
         .filter(|&b| b <= 64)
-        .ok_or_else(|| {
-            Error::InvalidArgument(format!("border bits {border_bits}: at most 64"))
-        })?;
+        .ok_or_else(|| Error::InvalidArgument(format!("border bits {border_bits}: at most 64")))?;
     let t = n + 2 * b;
     let bits = dict.marker_bits(id, 0);
     let mut out = vec![0u8; t * t];
@@ -87,23 +85,40 @@ pub fn marker_image(
     Ok(GrayImage::from_raw(side, side, pixels).expect("side² pixels"))
 }
 
-/// The marker as SVG, one unit per cell scaled to `side_mm` millimetres: a black square and the
-/// white cells as one path of unit squares with integer corners. Neighbouring cells share their
-/// edges exactly and belong to one filled path, so no renderer draws a hairline between them
+/// The printed size of an SVG drawing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SvgSide {
+    /// CSS pixels (the SVG's default unit; 96 per inch).
+    Pixels(u32),
+    /// Millimetres, for printing at true size.
+    Millimetres(f64),
+}
+
+impl SvgSide {
+    fn attribute(self) -> Result<String, Error> {
+        match self {
+            SvgSide::Pixels(p) if p > 0 => Ok(p.to_string()),
+            SvgSide::Millimetres(mm) if mm.is_finite() && mm > 0.0 => Ok(format!("{mm}mm")),
+            _ => Err(Error::InvalidArgument(format!(
+                "SVG side {self:?}: a positive length"
+            ))),
+        }
+    }
+}
+
+/// The marker as SVG, one unit per cell, drawn `side` wide: a black square and the white cells
+/// as one path of unit squares with integer corners. Neighbouring cells share their edges
+/// exactly and belong to one filled path, so no renderer draws a hairline between them
 /// (separate anti-aliased rectangles would show the background through their common edge).
 /// `inverted` swaps black and white (the white-on-black code of a 3D binary marker).
 pub fn marker_svg(
     dict: &Dictionary,
     id: usize,
     border_bits: u32,
-    side_mm: f64,
+    side: SvgSide,
     inverted: bool,
 ) -> Result<String, Error> {
-    if !(side_mm.is_finite() && side_mm > 0.0) {
-        return Err(Error::InvalidArgument(format!(
-            "marker side {side_mm} mm: a positive length"
-        )));
-    }
+    let size = side.attribute()?;
     let (t, tiny) = cells(dict, id, border_bits)?;
     let (ground, ink) = if inverted {
         ("#ffffff", "#000000")
@@ -114,9 +129,9 @@ pub fn marker_svg(
     let _ = write!(
         svg,
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
-         <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{side_mm}mm\" height=\"{side_mm}mm\" \
+         <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{size}\" height=\"{size}\" \
          viewBox=\"0 0 {t} {t}\" shape-rendering=\"crispEdges\">\n\
-         <title>{} id {id}, {border_bits} border bits, {side_mm} mm</title>\n\
+         <title>{} id {id}, {border_bits} border bits</title>\n\
          <rect width=\"{t}\" height=\"{t}\" fill=\"{ground}\"/>\n<path fill=\"{ink}\" d=\"",
         dict.name()
     );
@@ -188,15 +203,16 @@ mod tests {
         assert!(marker_image(dict, 0, 5, 1).is_err());
         assert!(marker_image(dict, 0, 7, 2).is_err());
         assert!(marker_image(dict, 0, 8, 2).is_ok());
-        assert!(marker_svg(dict, 0, 1, 0.0, false).is_err());
-        assert!(marker_svg(dict, 0, 1, f64::NAN, false).is_err());
+        assert!(marker_svg(dict, 0, 1, SvgSide::Millimetres(0.0), false).is_err());
+        assert!(marker_svg(dict, 0, 1, SvgSide::Millimetres(f64::NAN), false).is_err());
+        assert!(marker_svg(dict, 0, 1, SvgSide::Pixels(0), false).is_err());
     }
 
     #[test]
     fn svg_cells_are_the_image_cells() {
         // Rasterise the SVG's runs back onto the cell grid: the white cells are the image's.
         let dict = PredefinedDictionary::Dict6x6_250.get();
-        let svg = marker_svg(dict, 17, 2, 100.0, false).unwrap();
+        let svg = marker_svg(dict, 17, 2, SvgSide::Millimetres(100.0), false).unwrap();
         let (t, tiny) = cells(dict, 17, 2).unwrap();
         let d = svg.split("d=\"").nth(1).unwrap().split('"').next().unwrap();
         let mut grid = vec![0u8; t * t];

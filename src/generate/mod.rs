@@ -5,4 +5,4 @@
 
 pub mod marker;
 
-pub use marker::{marker_image, marker_svg};
+pub use marker::{SvgSide, marker_image, marker_svg};
