@@ -148,3 +148,166 @@ fn bad_arguments_are_clear_errors_and_write_nothing() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+const BOARD: [&str; 12] = [
+    "generate",
+    "board",
+    "--dict",
+    "4x4_50",
+    "--markers-x",
+    "5",
+    "--markers-y",
+    "7",
+    "--marker-length",
+    "0.04",
+    "--separation",
+    "0.01",
+];
+
+/// `generate board` writes the library's image (OpenCV's, by tests/generate_parity.rs) with its
+/// resolution recorded, and a rig file with which `detect --rig` finds the board where it is: a
+/// camera looking straight at the image from 1 m with f = 4000 px sees it as 4000 px per metre.
+#[test]
+fn board_png_and_rig_give_the_boards_pose() {
+    use seamark::generate::{GridBoard, board_image, board_size_at_scale};
+    let dir = temp("generate-board");
+    let (png, rig) = (dir.join("board.png"), dir.join("rig.json"));
+    let mut args = BOARD.to_vec();
+    args.extend([
+        "--first-id",
+        "5",
+        "--px-per-metre",
+        "4000",
+        "--margin-px",
+        "40",
+        png.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+    ]);
+    let out = seamark(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("ids 5 to 39"), "{err}");
+    let dict = PredefinedDictionary::Dict4x4_50.get();
+    let board = GridBoard {
+        markers_x: 5,
+        markers_y: 7,
+        marker_length: 0.04,
+        separation: 0.01,
+        first_id: 5,
+    };
+    let (w, h) = board_size_at_scale(dict, &board, 4000.0, 40, 1).unwrap();
+    let want = board_image(dict, &board, w, h, 40, 1).unwrap();
+    let bytes = std::fs::read(&png).unwrap();
+    let got = image::load_from_memory(&bytes).unwrap().to_luma8();
+    assert_eq!(got, want);
+    // pHYs: 4000 pixels per metre in both directions (unit 1 = metre).
+    let at = bytes
+        .windows(4)
+        .position(|c| c == b"pHYs")
+        .expect("pHYs chunk");
+    assert_eq!(&bytes[at + 4..at + 13], &[0, 0, 15, 160, 0, 0, 15, 160, 1]);
+
+    let cam = dir.join("cam.yml");
+    std::fs::write(
+        &cam,
+        format!(
+            "%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\ncamera_matrix: !!opencv-matrix\n   \
+             rows: 3\n   cols: 3\n   dt: d\n   data: [ 4000., 0., 39.5, 0., 4000., 39.5, 0., 0., 1. ]\n\
+             distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   \
+             data: [ 0., 0., 0., 0., 0. ]\n"
+        ),
+    )
+    .unwrap();
+    let out = common::seamark_cli()
+        .args(["detect", "--dict", "4x4_50", "--camera"])
+        .arg(&cam)
+        .arg("--rig")
+        .arg(&rig)
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let record: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let used = record["rig"]["markers"].as_array().unwrap().len();
+    assert_eq!(used, 35, "{record}");
+    let tvec: [f64; 3] = serde_json::from_value(record["rig"]["tvec"].clone()).unwrap();
+    let rvec: [f64; 3] = serde_json::from_value(record["rig"]["rvec"].clone()).unwrap();
+    // The board's origin (its first marker's top-left corner) 1 m in front of the camera centre,
+    // unrotated; a pixel of corner error is 0.25 mm at this scale.
+    assert!(
+        tvec[0].abs() < 1e-3 && tvec[1].abs() < 1e-3 && (tvec[2] - 1.0).abs() < 5e-3,
+        "{tvec:?}"
+    );
+    assert!(
+        rvec.iter().map(|v| v * v).sum::<f64>().sqrt() < 0.01,
+        "{rvec:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn board_svg_is_true_size_and_bad_boards_write_nothing() {
+    let dir = temp("generate-board-errors");
+    let svg = dir.join("board.svg");
+    let mut args = BOARD.to_vec();
+    args.push(svg.to_str().unwrap());
+    let out = seamark(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("width=\"240mm\" height=\"340mm\""),
+        "{text:.400}"
+    );
+    assert_eq!(text.matches("<g>").count(), 35);
+
+    // A --size taller than the board is drawn (OpenCV does) with a warning.
+    let png = dir.join("tall.png");
+    let mut args = BOARD.to_vec();
+    args.extend(["--size", "600x1000", png.to_str().unwrap()]);
+    let out = seamark(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && err.contains("warning") && err.contains("850"),
+        "{err}"
+    );
+    assert!(png.exists());
+
+    let cases: [(&[&str], &str, &str); 7] = [
+        (&["--size", "600x800"], "b.png", "height of at least"),
+        (&["--size", "600by800"], "b.png", "WIDTHxHEIGHT"),
+        (&["--first-id", "20"], "b.png", "ids up to 54"),
+        (
+            &["--px-per-metre", "100"],
+            "b.png",
+            "fewer than their 6 cells",
+        ),
+        (&["--px-per-metre=-1"], "b.png", "positive"),
+        (&["--size", "600x850"], "b.svg", "true size"),
+        (&[], "b.pgm", ".png or .svg"),
+    ];
+    for (flags, file, needle) in cases {
+        let path = dir.join(file);
+        let rig = dir.join(format!("{file}.rig.json"));
+        let mut args = BOARD.to_vec();
+        args.extend_from_slice(flags);
+        args.extend([path.to_str().unwrap(), "--rig", rig.to_str().unwrap()]);
+        let out = seamark(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?} {file}: {err}");
+        assert!(err.contains(needle), "{flags:?} {file}: {err}");
+        assert!(
+            !path.exists() && !rig.exists(),
+            "{flags:?} {file}: a file was written"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

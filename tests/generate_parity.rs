@@ -156,3 +156,167 @@ fn generated_markers_are_detected_as_themselves() {
         }
     }
 }
+
+#[derive(Deserialize)]
+struct BoardGolden {
+    widths: Vec<u32>,
+    heights: Vec<u32>,
+    drawn: usize,
+    refused: usize,
+    cases: Vec<BoardCase>,
+}
+
+#[derive(Deserialize)]
+struct BoardCase {
+    dictionary: String,
+    markers_x: u32,
+    markers_y: u32,
+    marker_length: f64,
+    separation: f64,
+    first_id: u32,
+    margin: u32,
+    border_bits: u32,
+    /// Per height, per width: the image's hash, or `None` where OpenCV refused.
+    sha256_64: Vec<Vec<Option<String>>>,
+}
+
+/// `seamark::generate::board_image` against `cv2.aruco.GridBoard(...).generateImage` (oracle stage
+/// `boards` → golden/boards.json): every dictionary × two boards × widths × heights × margins ×
+/// border widths; the same bytes where OpenCV draws, an error where it refuses.
+#[test]
+fn board_images_are_opencvs_byte_for_byte() {
+    use seamark::generate::{GridBoard, board_image};
+    let path = common::root().join("tests/fixtures/golden/boards.json");
+    let text = std::fs::read_to_string(&path).expect("tests/fixtures/golden/boards.json");
+    let g: BoardGolden = serde_json::from_str(&text).expect("boards.json");
+    let (mut drawn, mut refused) = (0, 0);
+    let mut dictionaries = std::collections::BTreeSet::new();
+    let mut bad = Vec::new();
+    for c in &g.cases {
+        let dict = PredefinedDictionary::from_name(&c.dictionary)
+            .expect("dictionary")
+            .get();
+        dictionaries.insert(c.dictionary.clone());
+        let board = GridBoard {
+            markers_x: c.markers_x,
+            markers_y: c.markers_y,
+            marker_length: c.marker_length,
+            separation: c.separation,
+            first_id: c.first_id,
+        };
+        assert_eq!(c.sha256_64.len(), g.heights.len());
+        for (&h, row) in g.heights.iter().zip(&c.sha256_64) {
+            assert_eq!(row.len(), g.widths.len());
+            for (&w, want) in g.widths.iter().zip(row) {
+                let ours = board_image(dict, &board, w, h, c.margin, c.border_bits);
+                let what = format!(
+                    "{} {}x{} L {} S {} from {} at {w}x{h} margin {} border {}",
+                    c.dictionary,
+                    c.markers_x,
+                    c.markers_y,
+                    c.marker_length,
+                    c.separation,
+                    c.first_id,
+                    c.margin,
+                    c.border_bits
+                );
+                match (want, ours) {
+                    (Some(want), Ok(img)) => {
+                        assert_eq!((img.width(), img.height()), (w, h));
+                        if &hash64(img.as_raw()) != want {
+                            bad.push(what);
+                        }
+                        drawn += 1;
+                    }
+                    (None, Err(_)) => refused += 1,
+                    (Some(_), Err(e)) => bad.push(format!("{what}: OpenCV draws, seamark: {e}")),
+                    (None, Ok(_)) => bad.push(format!("{what}: OpenCV refuses, seamark draws")),
+                }
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} cases differ from OpenCV; first: {:#?}",
+        bad.len(),
+        &bad[..bad.len().min(10)]
+    );
+    assert_eq!((drawn, refused), (g.drawn, g.refused));
+    assert!(
+        drawn >= 4_000 && refused >= 1_000,
+        "{drawn} drawn, {refused} refused"
+    );
+    assert_eq!(dictionaries.len(), PredefinedDictionary::ALL.len());
+}
+
+/// A board generated at a proportional size is detected whole: every marker with its id, at the
+/// place the rig puts it (pixels per metre times its object corners, plus the margin).
+#[test]
+fn generated_boards_are_detected_as_their_rig() {
+    use seamark::generate::{GridBoard, board_image, board_size_at_scale};
+    use seamark::{Detector, DetectorParameters};
+    for (d, board) in [
+        (
+            PredefinedDictionary::Dict4x4_50,
+            GridBoard {
+                markers_x: 5,
+                markers_y: 7,
+                marker_length: 0.04,
+                separation: 0.01,
+                first_id: 3,
+            },
+        ),
+        (
+            PredefinedDictionary::Dict6x6_250,
+            GridBoard {
+                markers_x: 4,
+                markers_y: 2,
+                marker_length: 0.05,
+                separation: 0.0125,
+                first_id: 200,
+            },
+        ),
+        (
+            PredefinedDictionary::AprilTag36h11,
+            GridBoard {
+                markers_x: 3,
+                markers_y: 3,
+                marker_length: 0.03,
+                separation: 0.01,
+                first_id: 0,
+            },
+        ),
+    ] {
+        let dict = d.get();
+        let px_per_m = 4000.0;
+        let margin = 40;
+        let (width, height) = board_size_at_scale(dict, &board, px_per_m, margin, 1).unwrap();
+        let img = board_image(dict, &board, width, height, margin, 1).unwrap();
+        let found = Detector::new(dict, DetectorParameters::default())
+            .unwrap()
+            .detect(&img)
+            .unwrap()
+            .markers;
+        let rig = board.rig().unwrap();
+        assert_eq!(found.len(), rig.markers().len(), "{d}: {found:?}");
+        for m in rig.markers() {
+            let f = found.iter().find(|f| f.id == m.id).unwrap_or_else(|| {
+                panic!("{d}: marker {} not found", m.id);
+            });
+            for (c, o) in f.corners.iter().zip(&m.corners) {
+                let want = [
+                    o[0] * px_per_m + f64::from(margin) - 0.5,
+                    o[1] * px_per_m + f64::from(margin) - 0.5,
+                ];
+                assert!(
+                    (f64::from(c[0]) - want[0]).abs() <= 1.0
+                        && (f64::from(c[1]) - want[1]).abs() <= 1.0,
+                    "{d} marker {}: corners {:?}, rig {:?}",
+                    m.id,
+                    f.corners,
+                    m.corners
+                );
+            }
+        }
+    }
+}

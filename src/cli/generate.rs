@@ -7,7 +7,10 @@ use clap::{Args as ClapArgs, Subcommand};
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, GrayImage, ImageEncoder};
 use seamark::PredefinedDictionary;
-use seamark::generate::{SvgSide, marker_image, marker_svg};
+use seamark::generate::{
+    GridBoard, SvgSide, board_image, board_rig_json, board_size_at_scale, board_svg, marker_image,
+    marker_svg,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -23,6 +26,74 @@ enum What {
     /// `cv2.aruco.generateImageMarker`) or as SVG (exact vector cells):
     /// seamark generate marker --dict NAME --id N --size PX [--border-bits B] [--invert] OUT.
     Marker(MarkerArgs),
+    /// A grid board (PNG with the pixels of OpenCV's `GridBoard.generateImage`, or SVG at true
+    /// size) and its rig file for `seamark detect --rig`:
+    /// seamark generate board --dict NAME --markers-x X --markers-y Y --marker-length M
+    /// --separation S [--first-id K] [--px-per-metre P | --size WxH] OUT --rig RIG.json.
+    Board(BoardArgs),
+}
+
+#[derive(ClapArgs, Debug)]
+#[command(after_help = "\
+Lengths are in metres; the markers' ids run from --first-id row by row from the top-left, as
+cv2.aruco.GridBoard((X, Y), M, S, dictionary, ids) numbers them.
+
+PNG: the image of board.generateImage((W, H), marginSize=MARGIN, borderBits=B) (OpenCV 4.14),
+byte for byte. Its size is --size WxH, or by default the board at --px-per-metre (margins added,
+the height rounded up a pixel if OpenCV's rounding needs it); the PNG records that resolution
+(pHYs), so it prints at true size. OpenCV 4.14 scales width and height separately and sizes the
+markers by the width: at a --size wider than the board's proportions it cannot draw (neither
+does seamark: the error gives the height that fits), and at a taller one it stretches the gaps
+between rows (seamark warns: the rig then no longer describes the print).
+
+SVG: the board at true size in millimetres, exact vector cells; the margin is --margin-px at
+--px-per-metre.
+
+--rig writes the board's rig file (JSON: dictionary and grid), for
+  seamark detect --dict NAME --camera CAM --rig RIG.json ...
+
+Examples:
+  seamark generate board --dict 4x4_50 --markers-x 5 --markers-y 7 --marker-length 0.04 \\
+      --separation 0.01 board.png --rig board.json
+  seamark generate board --dict 4x4_50 --markers-x 5 --markers-y 7 --marker-length 0.04 \\
+      --separation 0.01 --size 600x850 --margin-px 10 board.png")]
+struct BoardArgs {
+    /// Dictionary (a name from `seamark dictionaries`: DICT_4X4_50 or 4x4_50).
+    #[arg(long)]
+    dict: String,
+    /// Markers per row.
+    #[arg(long, value_name = "X")]
+    markers_x: u32,
+    /// Markers per column.
+    #[arg(long, value_name = "Y")]
+    markers_y: u32,
+    /// Side of each marker in metres, its black border included.
+    #[arg(long, value_name = "M")]
+    marker_length: f64,
+    /// Gap between neighbouring markers, in metres.
+    #[arg(long, value_name = "S")]
+    separation: f64,
+    /// Id of the top-left marker.
+    #[arg(long, default_value_t = 0, value_name = "K")]
+    first_id: u32,
+    /// Resolution: pixels per metre (the default is 300 dpi).
+    #[arg(long, default_value_t = 11811.0, value_name = "P")]
+    px_per_metre: f64,
+    /// PNG only: the image size in pixels, as OpenCV's generateImage((W, H)); overrides
+    /// --px-per-metre.
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// White frame around the markers, in pixels (OpenCV's marginSize).
+    #[arg(long, default_value_t = 0, value_name = "PX")]
+    margin_px: u32,
+    /// Width of each marker's black border, in cells.
+    #[arg(long, default_value_t = 1, value_name = "B")]
+    border_bits: u32,
+    /// Also write the board's rig file (JSON) for `seamark detect --rig`.
+    #[arg(long, value_name = "RIG.json")]
+    rig: Option<PathBuf>,
+    /// Output file: .png or .svg.
+    out: PathBuf,
 }
 
 #[derive(ClapArgs, Debug)]
@@ -63,6 +134,7 @@ struct MarkerArgs {
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     match args.what {
         What::Marker(a) => marker(a),
+        What::Board(a) => board(a),
     }
 }
 
@@ -127,6 +199,125 @@ fn marker(a: MarkerArgs) -> Result<ExitCode, CliError> {
     write_atomic_bytes(&a.out, &bytes)
         .map_err(|e| CliError::Message(format!("{}: {e}", a.out.display())))?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), CliError> {
+    let bad = || {
+        CliError::from(format!(
+            "--size {text}: expected WIDTHxHEIGHT in pixels, e.g. 600x850"
+        ))
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok((
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+fn board(a: BoardArgs) -> Result<ExitCode, CliError> {
+    let format = format_of(&a.out)?;
+    let dict = PredefinedDictionary::from_name(&a.dict)?.get();
+    let board = GridBoard {
+        markers_x: a.markers_x,
+        markers_y: a.markers_y,
+        marker_length: a.marker_length,
+        separation: a.separation,
+        first_id: a.first_id,
+    };
+    if !(a.px_per_metre.is_finite() && a.px_per_metre > 0.0) {
+        return Err(format!("--px-per-metre {}: a positive number", a.px_per_metre).into());
+    }
+    // Everything is made (and checked) before anything is written.
+    let rig = a
+        .rig
+        .as_ref()
+        .map(|_| board_rig_json(dict, &board))
+        .transpose()?;
+    let (w_m, h_m) = board.extent();
+    let (bytes, what) = match format {
+        Format::Png => {
+            let (width, height) = match &a.size {
+                Some(text) => parse_size(text)?,
+                None => {
+                    board_size_at_scale(dict, &board, a.px_per_metre, a.margin_px, a.border_bits)?
+                }
+            };
+            let img = board_image(dict, &board, width, height, a.margin_px, a.border_bits)?;
+            // The scales OpenCV drew with (pixels per metre of board, margins excluded).
+            let sx = f64::from(width - 2 * a.margin_px) / w_m;
+            let sy = f64::from(height - 2 * a.margin_px) / h_m;
+            if (sy - sx).abs() * h_m > 1.0 {
+                eprintln!(
+                    "seamark: warning: at {width}x{height} OpenCV's layout stretches the board: \
+                     {sx:.1} pixels per metre across, {sy:.1} down, so the gaps between rows \
+                     print {:.1} % larger than the rig says; --px-per-metre (or a height of \
+                     about {}) keeps them true",
+                    (sy / sx - 1.0) * 100.0,
+                    (sx * h_m).round() as u32 + 2 * a.margin_px
+                );
+            }
+            // The resolution printed with: the one asked for, or the one --size gives.
+            let ppm = if a.size.is_some() { sx } else { a.px_per_metre };
+            let what = format!("{width}x{height} pixels, {ppm:.1} pixels per metre");
+            (png_bytes_with_scale(&img, ppm)?, what)
+        }
+        Format::Svg => {
+            if a.size.is_some() {
+                return Err(
+                    "--size sets a PNG's pixels; an SVG board is drawn at true size".into(),
+                );
+            }
+            let margin = f64::from(a.margin_px) / a.px_per_metre;
+            let svg = board_svg(dict, &board, margin, a.border_bits, 1000.0)?;
+            let what = format!(
+                "{:.1}x{:.1} mm",
+                (w_m + 2.0 * margin) * 1000.0,
+                (h_m + 2.0 * margin) * 1000.0
+            );
+            (svg.into_bytes(), what)
+        }
+        Format::Pgm => return Err("a board is written as .png or .svg".into()),
+    };
+    write_atomic_bytes(&a.out, &bytes)
+        .map_err(|e| CliError::Message(format!("{}: {e}", a.out.display())))?;
+    if let (Some(path), Some(json)) = (&a.rig, rig) {
+        write_atomic_bytes(path, json.as_bytes())
+            .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
+    }
+    eprintln!(
+        "seamark: {}: {}x{} board of {} (ids {} to {}), {what}{}",
+        a.out.display(),
+        board.markers_x,
+        board.markers_y,
+        dict.name(),
+        board.first_id,
+        u64::from(board.first_id) + board.count() - 1,
+        a.rig
+            .as_ref()
+            .map(|p| format!("; rig in {}", p.display()))
+            .unwrap_or_default()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// An 8-bit gray PNG that records its resolution (pHYs, pixels per metre) so it prints at true
+/// size.
+fn png_bytes_with_scale(img: &GrayImage, px_per_metre: f64) -> Result<Vec<u8>, CliError> {
+    let mut out = Vec::new();
+    let err = |e: png::EncodingError| CliError::Message(format!("PNG encoding: {e}"));
+    let mut enc = png::Encoder::new(&mut out, img.width(), img.height());
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(png::BitDepth::Eight);
+    let ppm = px_per_metre.round().clamp(1.0, f64::from(u32::MAX)) as u32;
+    enc.set_pixel_dims(Some(png::PixelDimensions {
+        xppu: ppm,
+        yppu: ppm,
+        unit: png::Unit::Meter,
+    }));
+    let mut w = enc.write_header().map_err(err)?;
+    w.write_image_data(img.as_raw()).map_err(err)?;
+    w.finish().map_err(err)?;
+    Ok(out)
 }
 
 fn png_bytes(img: &GrayImage) -> Result<Vec<u8>, CliError> {

@@ -16,7 +16,11 @@ use std::fmt::Write as _;
 
 /// The marker's cells at one pixel per cell: `t × t` values (row-major), 0 for the border and the
 /// code's 0-bits, 255 for its 1-bits, `t = n + 2·border_bits`.
-fn cells(dict: &Dictionary, id: usize, border_bits: u32) -> Result<(usize, Vec<u8>), Error> {
+pub(super) fn cells(
+    dict: &Dictionary,
+    id: usize,
+    border_bits: u32,
+) -> Result<(usize, Vec<u8>), Error> {
     if id >= dict.len() {
         return Err(Error::InvalidArgument(format!(
             "marker id {id} is not in {} (ids 0 to {})",

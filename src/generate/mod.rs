@@ -1,8 +1,13 @@
 //! Making the markers seamark detects, from the same dictionaries: marker images byte-identical
-//! to OpenCV's `generateImageMarker`, and exact vector versions for printing.
+//! to OpenCV's `generateImageMarker`, grid boards identical to `GridBoard::generateImage` with
+//! their rig files, and exact vector versions of both for printing.
 //!
-//! Depends on the detector's data (dictionaries), never the reverse.
+//! Depends on the detector's data (dictionaries, rigs), never the reverse.
 
+pub mod board;
 pub mod marker;
 
+pub use board::{
+    GridBoard, board_image, board_rig_json, board_size_at_scale, board_svg, min_board_height,
+};
 pub use marker::{SvgSide, marker_image, marker_svg};

@@ -7,7 +7,7 @@ Usage: python generate.py [STAGE ...]   (default: all stages, in order)
 import sys
 import time
 
-from seamark_oracle import bits, contours, corpus, cpu, detect, dictionaries, markers, pose, preprocess, random_images, reads, refine, rig, samples
+from seamark_oracle import boards, bits, contours, corpus, cpu, detect, dictionaries, markers, pose, preprocess, random_images, reads, refine, rig, samples
 
 STAGES = {
     "dictionaries": dictionaries.export,
@@ -23,6 +23,7 @@ STAGES = {
     "samples": samples.export,
     "reads": reads.export,
     "markers": markers.export,
+    "boards": boards.export,
 }
 
 

@@ -1,0 +1,483 @@
+//! A grid board: the raster image of OpenCV's `cv::aruco::GridBoard::generateImage`, byte for
+//! byte, its exact vector version for printing, and the rig it is for `detect --rig`.
+//!
+//! OpenCV 4.14 (`Board::Impl::generateImage`, objdetect/src/aruco/aruco_board.cpp) paints the
+//! whole `width × height` image white, shrinks it by the margin on every side, and maps the
+//! board's object points (`float`) into that box with **independent** x and y scales:
+//! `c = ((p − min) / size) · box` per axis, all in `float`. Each marker is then
+//! `generateImageMarker(id, side)` with `side = min(cvRound(|c₁ − c₀|), cvRound(|c₂ − c₀|))`
+//! (`c₂` is the opposite corner, so the width always decides) and is copied to the box at
+//! `(cvRound(c₀.x), cvRound(c₀.y))`. Earlier OpenCV versions fitted the board into the box
+//! keeping its aspect ratio; 4.14 does not, and when the x-scale exceeds the y-scale the last
+//! row of markers runs past the box and OpenCV fails its ROI assertion (−215). This module
+//! refuses exactly those sizes, with the height that would fit ([`min_board_height`]).
+//!
+//! A model of that arithmetic matched OpenCV 4.14 on 1 828 of 1 828 images and all 2 396
+//! refusals before this was written; the oracle's `boards` stage is the proof kept in the tests.
+
+use super::marker::{cells, marker_image};
+use crate::pose::Rig;
+use crate::{Dictionary, Error};
+use image::GrayImage;
+use std::fmt::Write as _;
+
+/// Largest board image, in pixels (a 300-dpi A0 sheet is 139 M pixels).
+pub const MAX_BOARD_PIXELS: u64 = 1 << 28;
+
+/// `cv::aruco::GridBoard((markers_x, markers_y), marker_length, separation, dict, ids)` with ids
+/// `first_id, first_id + 1, …` row by row from the top-left. Lengths in metres (any unit works:
+/// the rig's poses come out in it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridBoard {
+    /// Markers per row.
+    pub markers_x: u32,
+    /// Markers per column.
+    pub markers_y: u32,
+    /// Side of each marker (its black border included).
+    pub marker_length: f64,
+    /// Gap between neighbouring markers.
+    pub separation: f64,
+    /// Id of the top-left marker.
+    pub first_id: u32,
+}
+
+impl GridBoard {
+    /// The board's rig: its markers' corners (rounded to `f32` as OpenCV's `Board` stores them).
+    pub fn rig(&self) -> Result<Rig, Error> {
+        Rig::grid(
+            self.markers_x,
+            self.markers_y,
+            self.marker_length,
+            self.separation,
+            self.first_id,
+        )
+    }
+
+    /// Number of markers.
+    pub fn count(&self) -> u64 {
+        u64::from(self.markers_x) * u64::from(self.markers_y)
+    }
+
+    /// Width and height of the marker area (from the first marker's left edge to the last
+    /// one's right edge), in the board's unit.
+    pub fn extent(&self) -> (f64, f64) {
+        let span = |n: u32| f64::from(n) * self.marker_length + f64::from(n - 1) * self.separation;
+        (span(self.markers_x), span(self.markers_y))
+    }
+
+    /// The rig, checked against the dictionary: every id must be one of its markers.
+    fn rig_in(&self, dict: &Dictionary) -> Result<Rig, Error> {
+        let rig = self.rig()?;
+        let last = u64::from(self.first_id) + self.count() - 1;
+        if last >= dict.len() as u64 {
+            return Err(Error::InvalidArgument(format!(
+                "a {}×{} board from id {} needs ids up to {last}, but {} has ids 0 to {}",
+                self.markers_x,
+                self.markers_y,
+                self.first_id,
+                dict.name(),
+                dict.len().saturating_sub(1)
+            )));
+        }
+        Ok(rig)
+    }
+}
+
+/// Where OpenCV puts one marker in the margin box: top-left pixel and side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Placement {
+    x: i64,
+    y: i64,
+    side: i64,
+}
+
+/// `cvRound` of a `float`: round half to even (`_mm_cvtss_si32` under the default rounding mode).
+fn cv_round(v: f32) -> i64 {
+    v.round_ties_even() as i64
+}
+
+/// Every marker's placement in a `cols × rows` box, as `Board::Impl::generateImage` computes it
+/// (`float` arithmetic throughout; `norm` of a `Point2f` in double, then stored as `float`).
+fn placements(rig: &Rig, cols: u32, rows: u32) -> Vec<Placement> {
+    let corners = rig.markers().iter().flat_map(|m| m.corners.iter());
+    let (mut min_x, mut max_x, mut min_y, mut max_y) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for c in corners {
+        let (x, y) = (c[0] as f32, c[1] as f32);
+        min_x = min_x.min(x);
+        max_x = max_x.max(x);
+        min_y = min_y.min(y);
+        max_y = max_y.max(y);
+    }
+    let size_x = max_x - min_x;
+    let size_y = max_y - min_y;
+    let (cols, rows) = (cols as f32, rows as f32);
+    let to_box = |c: &[f64; 3]| {
+        let (px, py) = (c[0] as f32 - min_x, c[1] as f32 - min_y);
+        ((px / size_x) * cols, (py / size_y) * rows)
+    };
+    let norm = |a: (f32, f32), b: (f32, f32)| {
+        let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+        (dx * dx + dy * dy).sqrt() as f32
+    };
+    rig.markers()
+        .iter()
+        .map(|m| {
+            let c0 = to_box(&m.corners[0]);
+            let c1 = to_box(&m.corners[1]);
+            let c2 = to_box(&m.corners[2]);
+            Placement {
+                x: cv_round(c0.0),
+                y: cv_round(c0.1),
+                side: cv_round(norm(c0, c1)).min(cv_round(norm(c0, c2))),
+            }
+        })
+        .collect()
+}
+
+fn check_size(width: u32, height: u32, margin: u32) -> Result<(u32, u32), Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::InvalidArgument(format!(
+            "board image {width}×{height}: both sides must be positive"
+        )));
+    }
+    if u64::from(width) * u64::from(height) > MAX_BOARD_PIXELS {
+        return Err(Error::InvalidArgument(format!(
+            "board image {width}×{height}: at most {MAX_BOARD_PIXELS} pixels"
+        )));
+    }
+    let cols = i64::from(width) - 2 * i64::from(margin);
+    let rows = i64::from(height) - 2 * i64::from(margin);
+    if cols <= 0 || rows <= 0 {
+        return Err(Error::InvalidArgument(format!(
+            "a margin of {margin} pixels leaves nothing of a {width}×{height} image"
+        )));
+    }
+    Ok((cols as u32, rows as u32))
+}
+
+/// `cv::aruco::GridBoard(...).generateImage((width, height), margin, border_bits)`: the board,
+/// byte-identical to OpenCV 4.14's — white, markers from
+/// [`marker_image`](super::marker_image).
+///
+/// Errors where OpenCV raises: ids outside the dictionary, a marker smaller than its cell count,
+/// and markers running out of the margin box (the image is wider, relative to the board, than
+/// it is tall: [`min_board_height`] gives the height that fits).
+pub fn board_image(
+    dict: &Dictionary,
+    board: &GridBoard,
+    width: u32,
+    height: u32,
+    margin: u32,
+    border_bits: u32,
+) -> Result<GrayImage, Error> {
+    let rig = board.rig_in(dict)?;
+    let (cols, rows) = check_size(width, height, margin)?;
+    let places = placements(&rig, cols, rows);
+    if let Some(p) = places.iter().find(|p| !fits(p, cols, rows)) {
+        let hint = match min_board_height(dict, board, width, margin, border_bits) {
+            Some(h) => format!("at {width} pixels wide it needs a height of at least {h}"),
+            None => "no height fits it at this width".into(),
+        };
+        return Err(Error::InvalidArgument(format!(
+            "the board does not fit {width}×{height} with a {margin}-pixel margin: a marker of \
+             {} pixels at ({}, {}) runs out of the {cols}×{rows} box (OpenCV 4.14 scales x and y \
+             separately and sizes markers by the width, and refuses this too); {hint}",
+            p.side, p.x, p.y
+        )));
+    }
+    let mut out = GrayImage::from_pixel(width, height, image::Luma([255]));
+    for (m, p) in rig.markers().iter().zip(&places) {
+        let side = u32::try_from(p.side).unwrap_or(0);
+        let img = marker_image(dict, m.id as usize, side, border_bits).map_err(|e| {
+            Error::InvalidArgument(format!(
+                "the board's markers are {} pixels wide at {width}×{height}: {e}",
+                p.side
+            ))
+        })?;
+        let (x0, y0) = (p.x as u32 + margin, p.y as u32 + margin);
+        for (r, row) in img.as_raw().chunks_exact(side as usize).enumerate() {
+            let start = ((y0 as usize + r) * width as usize) + x0 as usize;
+            out.as_mut()[start..start + side as usize].copy_from_slice(row);
+        }
+    }
+    Ok(out)
+}
+
+fn fits(p: &Placement, cols: u32, rows: u32) -> bool {
+    p.side > 0
+        && p.x >= 0
+        && p.y >= 0
+        && p.x + p.side <= i64::from(cols)
+        && p.y + p.side <= i64::from(rows)
+}
+
+/// The smallest image height at which [`board_image`] draws `board` `width` pixels wide (the
+/// margin included), if one exists within [`MAX_BOARD_PIXELS`].
+pub fn min_board_height(
+    dict: &Dictionary,
+    board: &GridBoard,
+    width: u32,
+    margin: u32,
+    border_bits: u32,
+) -> Option<u32> {
+    let rig = board.rig_in(dict).ok()?;
+    let cols = width.checked_sub(2 * margin).filter(|&c| c > 0)?;
+    let (w, h) = board.extent();
+    // Upwards from below any height that can fit: the markers' side is set by the width
+    // (≈ L·cols/w), and the last row's top edge sits at (h − L)/h of the box, so the box must be
+    // at least (side − ½)·h/L, i.e. above cols·h/w − h/L (less a pixel for the roundings).
+    let low = (f64::from(cols) * h / w - h / board.marker_length).floor() - 2.0;
+    let start = low.clamp(1.0, f64::from(u32::MAX)) as u32;
+    let t = (dict.marker_size() as u32).saturating_add(2 * border_bits);
+    (start..)
+        .take(1 << 20)
+        .map(|rows| (rows, rows.checked_add(2 * margin)))
+        .take_while(|(_, h)| h.is_some_and(|h| u64::from(width) * u64::from(h) <= MAX_BOARD_PIXELS))
+        .find(|&(rows, _)| {
+            placements(&rig, cols, rows)
+                .iter()
+                .all(|p| fits(p, cols, rows) && p.side >= i64::from(t))
+        })
+        .and_then(|(_, h)| h)
+}
+
+/// The image size that draws `board` at `px_per_unit` pixels per board unit (e.g. per metre)
+/// with a `margin`-pixel white frame: the width is the board's, rounded, and the height the
+/// board's, rounded, or the next that [`board_image`] draws (OpenCV's separate rounding of the
+/// two scales can push the last row a pixel out of the proportional box). Both scales then agree
+/// within a pixel over the board, so the printed board is its rig.
+pub fn board_size_at_scale(
+    dict: &Dictionary,
+    board: &GridBoard,
+    px_per_unit: f64,
+    margin: u32,
+    border_bits: u32,
+) -> Result<(u32, u32), Error> {
+    let rig = board.rig_in(dict)?;
+    let (w, h) = board.extent();
+    let px = |v: f64| -> Result<u32, Error> {
+        let p = (v * px_per_unit).round() + 2.0 * f64::from(margin);
+        if !(px_per_unit.is_finite() && px_per_unit > 0.0 && (1.0..=65_535.0).contains(&p)) {
+            return Err(Error::InvalidArgument(format!(
+                "{px_per_unit} pixels per unit makes a board of {:.0} pixels: 1 to 65535 per side",
+                p
+            )));
+        }
+        Ok(p as u32)
+    };
+    let (width, height) = (px(w)?, px(h)?);
+    let (cols, rows) = check_size(width, height, margin)?;
+    let t = i64::from(dict.marker_size() as u32 + 2 * border_bits);
+    for extra in 0..16 {
+        let places = placements(&rig, cols, rows + extra);
+        if places.iter().all(|p| fits(p, cols, rows + extra)) {
+            if let Some(small) = places.iter().find(|p| p.side < t) {
+                return Err(Error::InvalidArgument(format!(
+                    "at {px_per_unit} pixels per unit the markers are {} pixels wide, fewer than their {t} cells",
+                    small.side
+                )));
+            }
+            check_size(width, height + extra, margin)?;
+            return Ok((width, height + extra));
+        }
+    }
+    Err(Error::InvalidArgument(format!(
+        "no image height near {height} draws this board {width} pixels wide"
+    )))
+}
+
+/// The board as SVG at true size: width and height in millimetres (`unit_mm` millimetres per
+/// board unit: 1000 for metres), a white sheet with `margin` board units around the markers,
+/// each marker a black square with its white cells as one path (as [`super::marker_svg`]).
+/// Cell edges are computed once per grid line, so neighbouring cells share them exactly.
+pub fn board_svg(
+    dict: &Dictionary,
+    board: &GridBoard,
+    margin: f64,
+    border_bits: u32,
+    unit_mm: f64,
+) -> Result<String, Error> {
+    let rig = board.rig_in(dict)?;
+    if !(margin.is_finite() && margin >= 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "margin {margin}: zero or a positive length"
+        )));
+    }
+    if !(unit_mm.is_finite() && unit_mm > 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "{unit_mm} mm per unit: a positive number"
+        )));
+    }
+    let (w, h) = board.extent();
+    let (page_w, page_h) = (
+        mm((w + 2.0 * margin) * unit_mm),
+        mm((h + 2.0 * margin) * unit_mm),
+    );
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
+         <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{page_w}mm\" height=\"{page_h}mm\" \
+         viewBox=\"0 0 {page_w} {page_h}\" shape-rendering=\"crispEdges\">\n\
+         <title>{} grid board {}×{}, ids {} to {}, marker {} and separation {} (×{unit_mm} mm)\
+         </title>\n<rect width=\"{page_w}\" height=\"{page_h}\" fill=\"#ffffff\"/>\n",
+        dict.name(),
+        board.markers_x,
+        board.markers_y,
+        board.first_id,
+        u64::from(board.first_id) + board.count() - 1,
+        board.marker_length,
+        board.separation
+    );
+    for m in rig.markers() {
+        let (t, tiny) = cells(dict, m.id as usize, border_bits)?;
+        // The exact layout in f64 (the rig's corners are rounded to f32).
+        let k = m.id - board.first_id;
+        let pitch = board.marker_length + board.separation;
+        let x0 = (f64::from(k % board.markers_x) * pitch + margin) * unit_mm;
+        let y0 = (f64::from(k / board.markers_x) * pitch + margin) * unit_mm;
+        let cell = board.marker_length * unit_mm / t as f64;
+        let edge = |origin: f64, k: usize| mm(origin + k as f64 * cell);
+        let _ = write!(
+            svg,
+            "<g><title>id {}</title><rect x=\"{}\" y=\"{}\" width=\"{side}\" \
+             height=\"{side}\" fill=\"#000000\"/><path fill=\"#ffffff\" d=\"",
+            m.id,
+            mm(x0),
+            mm(y0),
+            side = mm(board.marker_length * unit_mm)
+        );
+        for r in 0..t {
+            let row = &tiny[r * t..(r + 1) * t];
+            let mut c = 0;
+            while c < t {
+                if row[c] == 0 {
+                    c += 1;
+                    continue;
+                }
+                let start = c;
+                while c < t && row[c] != 0 {
+                    c += 1;
+                }
+                let (xa, xb) = (edge(x0, start), edge(x0, c));
+                let (ya, yb) = (edge(y0, r), edge(y0, r + 1));
+                let _ = write!(svg, "M{xa} {ya}H{xb}V{yb}H{xa}z");
+            }
+        }
+        svg.push_str("\"/></g>\n");
+    }
+    svg.push_str("</svg>\n");
+    Ok(svg)
+}
+
+/// A length for the SVG: at most four decimals (0.1 µm in millimetres), no trailing zeros. The
+/// same value always prints the same, so cells meeting at a grid line share its coordinate.
+fn mm(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+/// The rig file of a board for `seamark detect --rig` (JSON; see [`crate::pose::parse_rig_file`]).
+pub fn board_rig_json(dict: &Dictionary, board: &GridBoard) -> Result<String, Error> {
+    board.rig_in(dict)?;
+    Ok(format!(
+        "{{\n  \"dictionary\": \"{}\",\n  \"grid\": {{\n    \"markers_x\": {},\n    \
+         \"markers_y\": {},\n    \"marker_length\": {:?},\n    \"separation\": {:?},\n    \
+         \"first_id\": {}\n  }}\n}}\n",
+        dict.name(),
+        board.markers_x,
+        board.markers_y,
+        board.marker_length,
+        board.separation,
+        board.first_id
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PredefinedDictionary;
+    use crate::pose::parse_rig_file;
+
+    fn board() -> GridBoard {
+        GridBoard {
+            markers_x: 5,
+            markers_y: 7,
+            marker_length: 0.04,
+            separation: 0.01,
+            first_id: 0,
+        }
+    }
+
+    #[test]
+    fn markers_sit_where_the_object_points_map() {
+        // A proportional image (240 px for 0.24 m, 340 px for 0.34 m): 1 px per mm, so each
+        // marker is 40 px at (50·x, 50·y).
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let img = board_image(dict, &board(), 240 + 20, 340 + 20, 10, 1).unwrap();
+        for (k, m) in board().rig().unwrap().markers().iter().enumerate() {
+            let (x, y) = ((k % 5) as u32 * 50 + 10, (k / 5) as u32 * 50 + 10);
+            let marker = marker_image(dict, m.id as usize, 40, 1).unwrap();
+            for r in 0..40 {
+                for c in 0..40 {
+                    assert_eq!(img.get_pixel(x + c, y + r), marker.get_pixel(c, r));
+                }
+            }
+            // The separation and margin are white.
+            assert_eq!(img.get_pixel(x + 40, y)[0], 255);
+            assert_eq!(img.get_pixel(x - 1, y)[0], 255);
+        }
+    }
+
+    #[test]
+    fn a_wide_image_is_refused_with_the_height_that_fits() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let err = board_image(dict, &board(), 600, 800, 0, 1).unwrap_err();
+        let h = min_board_height(dict, &board(), 600, 0, 1).unwrap();
+        assert!(err.to_string().contains(&format!("at least {h}")), "{err}");
+        assert!(board_image(dict, &board(), 600, h, 0, 1).is_ok());
+        assert!(board_image(dict, &board(), 600, h - 1, 0, 1).is_err());
+    }
+
+    #[test]
+    fn bad_boards_are_errors() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let too_many = GridBoard {
+            first_id: 20,
+            ..board()
+        };
+        assert!(board_image(dict, &too_many, 300, 400, 0, 1).is_err());
+        assert!(board_rig_json(dict, &too_many).is_err());
+        assert!(board_image(dict, &board(), 300, 400, 150, 1).is_err());
+        assert!(board_image(dict, &board(), 0, 400, 0, 1).is_err());
+        // Markers of 5 px cannot hold 6 cells.
+        assert!(board_image(dict, &board(), 30, 50, 0, 1).is_err());
+        assert!(board_svg(dict, &board(), -1.0, 1, 1000.0).is_err());
+    }
+
+    #[test]
+    fn the_rig_file_is_the_boards_rig() {
+        let dict = PredefinedDictionary::Dict5x5_100.get();
+        let b = GridBoard {
+            first_id: 7,
+            separation: 0.0125,
+            ..board()
+        };
+        let rig = parse_rig_file(&board_rig_json(dict, &b).unwrap(), "rig.json").unwrap();
+        assert_eq!(rig.markers(), b.rig().unwrap().markers());
+        assert_eq!(rig.dictionary(), Some(dict.name()));
+    }
+
+    #[test]
+    fn the_svg_is_the_board_at_true_size() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let svg = board_svg(dict, &board(), 0.01, 1, 1000.0).unwrap();
+        assert!(
+            svg.contains("width=\"260mm\" height=\"360mm\""),
+            "{svg:.300}"
+        );
+        assert_eq!(svg.matches("<g>").count(), 35);
+        assert!(svg.contains("<title>id 34</title>"));
+    }
+}
