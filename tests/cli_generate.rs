@@ -311,3 +311,105 @@ fn board_svg_is_true_size_and_bad_boards_write_nothing() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn sheet_writes_a_pdf_of_all_pages_or_one_svg_per_page() {
+    let dir = temp("generate-sheet");
+    let pdf = dir.join("m.pdf");
+    let args = [
+        "generate",
+        "sheet",
+        "--dict",
+        "4x4_50",
+        "--ids",
+        "0-11,20",
+        "--marker-mm",
+        "50",
+    ];
+    let out = seamark(&[&args[..], &[pdf.to_str().unwrap()]].concat());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("13 markers") && err.contains("3 pages"),
+        "{err}"
+    );
+    let bytes = std::fs::read(&pdf).unwrap();
+    assert!(bytes.starts_with(b"%PDF-"));
+    assert!(String::from_utf8_lossy(&bytes).contains("/Count 3"));
+
+    let svg = dir.join("m.svg");
+    let out = seamark(&[&args[..], &["--paper", "letter", svg.to_str().unwrap()]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!svg.exists());
+    for page in 1..=3 {
+        let text = std::fs::read_to_string(dir.join(format!("m-{page}.svg"))).unwrap();
+        assert!(text.contains("width=\"215.9mm\" height=\"279.4mm\""));
+        assert!(text.contains(&format!("Page {page} of 3.")));
+    }
+    assert!(!dir.join("m-4.svg").exists());
+
+    let one = dir.join("one.svg");
+    let out = seamark(&[
+        "generate",
+        "sheet",
+        "--dict",
+        "6x6_250",
+        "--ids",
+        "7",
+        "--marker-mm",
+        "100",
+        "--invert",
+        one.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        std::fs::read_to_string(&one)
+            .unwrap()
+            .contains("DICT_6X6_250 id 7 (inverted)")
+    );
+
+    let cases: [(&[&str], &str, &str); 6] = [
+        (
+            &["--ids", "0-3", "--marker-mm", "50"],
+            "s.png",
+            ".pdf or .svg",
+        ),
+        (
+            &["--ids", "49-50", "--marker-mm", "50"],
+            "s.pdf",
+            "not in DICT_4X4_50",
+        ),
+        (
+            &["--ids", "3-1", "--marker-mm", "50"],
+            "s.pdf",
+            "runs backwards",
+        ),
+        (&["--ids", "0", "--marker-mm", "500"], "s.pdf", "at most"),
+        (
+            &["--ids", "0", "--marker-mm", "50", "--paper", "a5"],
+            "s.pdf",
+            "a4, a3 or letter",
+        ),
+        (&["--ids", "0", "--marker-mm", "0"], "s.svg", "positive"),
+    ];
+    for (flags, file, needle) in cases {
+        let path = dir.join(file);
+        let mut a = vec!["generate", "sheet", "--dict", "4x4_50"];
+        a.extend_from_slice(flags);
+        a.push(path.to_str().unwrap());
+        let out = seamark(&a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.contains(needle), "{flags:?}: {err}");
+        assert!(!path.exists(), "{flags:?}: a file was written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

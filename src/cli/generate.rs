@@ -8,8 +8,8 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, GrayImage, ImageEncoder};
 use seamark::PredefinedDictionary;
 use seamark::generate::{
-    GridBoard, SvgSide, board_image, board_rig_json, board_size_at_scale, board_svg, marker_image,
-    marker_svg,
+    GridBoard, Paper, SheetSpec, SvgSide, board_image, board_rig_json, board_size_at_scale,
+    board_svg, marker_image, marker_svg, page_svg, pages_pdf, parse_ids, sheet,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -31,6 +31,50 @@ enum What {
     /// seamark generate board --dict NAME --markers-x X --markers-y Y --marker-length M
     /// --separation S [--first-id K] [--px-per-metre P | --size WxH] OUT --rig RIG.json.
     Board(BoardArgs),
+    /// Markers to print at true size, with id and dictionary beside each and cut marks, on as
+    /// many pages as needed (PDF, or one SVG per page):
+    /// seamark generate sheet --dict NAME --ids 0-11,20 --marker-mm 100 [--paper a4|a3|letter]
+    /// [--margin-mm M] OUT.pdf|OUT.svg.
+    Sheet(SheetArgs),
+}
+
+#[derive(ClapArgs, Debug)]
+#[command(after_help = "\
+Each marker is --marker-mm wide (the outer edge of its black border: the marker length for
+poses), in a quiet zone one cell wide (white; black with --invert) whose corners carry cut
+marks; its dictionary and id are printed under it. The tiles fill each page row by row inside
+the margins; the last line of each page says what it holds and has a 50 mm bar to check that it
+printed at 100 % (print at actual size, no fit-to-page).
+
+A PDF holds every page. An SVG holds one page: with more, OUT.svg becomes OUT-1.svg, OUT-2.svg...
+
+Examples:
+  seamark generate sheet --dict 4x4_50 --ids 0-11 --marker-mm 50 markers.pdf
+  seamark generate sheet --dict 4x4_50 --ids 3,7 --marker-mm 100 --invert --paper a3 plates.svg")]
+struct SheetArgs {
+    /// Dictionary (a name from `seamark dictionaries`: DICT_4X4_50 or 4x4_50).
+    #[arg(long)]
+    dict: String,
+    /// Marker ids: numbers and inclusive ranges, e.g. 0-11,20.
+    #[arg(long)]
+    ids: String,
+    /// Marker side in millimetres (outer edge of the black border).
+    #[arg(long, value_name = "MM")]
+    marker_mm: f64,
+    /// Paper: a4, a3 or letter (portrait).
+    #[arg(long, default_value = "a4")]
+    paper: String,
+    /// Page margin in millimetres, left free for the printer.
+    #[arg(long, default_value_t = 10.0, value_name = "M")]
+    margin_mm: f64,
+    /// Width of each marker's black border, in cells.
+    #[arg(long, default_value_t = 1, value_name = "B")]
+    border_bits: u32,
+    /// White code on black (the pattern plate of a 3D binary marker).
+    #[arg(long)]
+    invert: bool,
+    /// Output file: .pdf or .svg.
+    out: PathBuf,
 }
 
 #[derive(ClapArgs, Debug)]
@@ -135,6 +179,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     match args.what {
         What::Marker(a) => marker(a),
         What::Board(a) => board(a),
+        What::Sheet(a) => sheet_files(a),
     }
 }
 
@@ -198,6 +243,80 @@ fn marker(a: MarkerArgs) -> Result<ExitCode, CliError> {
     };
     write_atomic_bytes(&a.out, &bytes)
         .map_err(|e| CliError::Message(format!("{}: {e}", a.out.display())))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sheet_files(a: SheetArgs) -> Result<ExitCode, CliError> {
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let pdf = match ext.as_deref() {
+        Some("pdf") => true,
+        Some("svg") => false,
+        _ => {
+            return Err(format!(
+                "{}: a sheet is written as .pdf or .svg (the extension chooses)",
+                a.out.display()
+            )
+            .into());
+        }
+    };
+    let dict = PredefinedDictionary::from_name(&a.dict)?.get();
+    let spec = SheetSpec {
+        ids: parse_ids(&a.ids)?,
+        marker_mm: a.marker_mm,
+        paper: Paper::from_name(&a.paper)?,
+        margin_mm: a.margin_mm,
+        border_bits: a.border_bits,
+        inverted: a.invert,
+    };
+    let layout = sheet(dict, &spec)?;
+    let title = format!(
+        "seamark: {} markers {}, {} mm",
+        dict.name(),
+        a.ids,
+        a.marker_mm
+    );
+    // Every file is made before the first is written.
+    let files: Vec<(PathBuf, Vec<u8>)> = if pdf {
+        vec![(a.out.clone(), pages_pdf(&layout.pages, &title)?)]
+    } else if layout.pages.len() == 1 {
+        vec![(
+            a.out.clone(),
+            page_svg(&layout.pages[0], &title)?.into_bytes(),
+        )]
+    } else {
+        let stem = a.out.with_extension("");
+        layout
+            .pages
+            .iter()
+            .enumerate()
+            .map(|(i, page)| {
+                let mut name = stem.clone().into_os_string();
+                name.push(format!("-{}.svg", i + 1));
+                Ok((PathBuf::from(name), page_svg(page, &title)?.into_bytes()))
+            })
+            .collect::<Result<_, seamark::Error>>()?
+    };
+    for (path, bytes) in &files {
+        write_atomic_bytes(path, bytes)
+            .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
+    }
+    let names: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
+    eprintln!(
+        "seamark: {}: {} markers of {} at {} mm, {} per page ({} x {}), {} page{}",
+        names.join(", "),
+        spec.ids.len(),
+        dict.name(),
+        a.marker_mm,
+        layout.grid[0] * layout.grid[1],
+        layout.grid[0],
+        layout.grid[1],
+        layout.pages.len(),
+        if layout.pages.len() == 1 { "" } else { "s" }
+    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -15,6 +15,7 @@
 //! A model of that arithmetic matched OpenCV 4.14 on 1 828 of 1 828 images and all 2 396
 //! refusals before this was written; the oracle's `boards` stage is the proof kept in the tests.
 
+use super::draw::mm;
 use super::marker::{cells, marker_image};
 use crate::pose::Rig;
 use crate::{Dictionary, Error};
@@ -368,14 +369,6 @@ pub fn board_svg(
     }
     svg.push_str("</svg>\n");
     Ok(svg)
-}
-
-/// A length for the SVG: at most four decimals (0.1 µm in millimetres), no trailing zeros. The
-/// same value always prints the same, so cells meeting at a grid line share its coordinate.
-fn mm(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
 }
 
 /// The rig file of a board for `seamark detect --rig` (JSON; see [`crate::pose::parse_rig_file`]).
