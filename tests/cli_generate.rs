@@ -413,3 +413,97 @@ fn sheet_writes_a_pdf_of_all_pages_or_one_svg_per_page() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn enclosure_writes_stl_3mf_and_a_preview_or_nothing() {
+    use seamark::generate::mesh::{check_solid, parse_stl_binary};
+    use std::io::Read as _;
+    let dir = temp("generate-enclosure");
+    let (stl, ascii, mf, png) = (
+        dir.join("m.stl"),
+        dir.join("a.stl"),
+        dir.join("m.3mf"),
+        dir.join("m.png"),
+    );
+    let base = ["generate", "enclosure", "--dict", "4x4_50", "--id", "3"];
+    let out = seamark(&[&base[..], &["--shape", "circle", stl.to_str().unwrap()]].concat());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("x 104.00 mm") && err.contains("bridged"),
+        "{err}"
+    );
+    let faces = parse_stl_binary(&std::fs::read(&stl).unwrap()).expect("binary STL");
+    let stats = check_solid(faces.iter().copied()).unwrap();
+    assert!((stats.bbox[1][2] - 104.0).abs() < 0.01);
+
+    let out = seamark(
+        &[
+            &base[..],
+            &["--shape", "circle", "--ascii", ascii.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&ascii).unwrap();
+    assert_eq!(text.matches("facet normal").count(), faces.len());
+    assert_eq!(
+        text.matches("\nsolid ").count() + 1,
+        2,
+        "two solids: plate and enclosure"
+    );
+
+    let out = seamark(
+        &[
+            &base[..],
+            &[
+                "--pattern",
+                "triangles",
+                "--preview",
+                png.to_str().unwrap(),
+                mf.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&mf).unwrap()).unwrap();
+    let mut model = String::new();
+    zip.by_name("3D/3dmodel.model")
+        .unwrap()
+        .read_to_string(&mut model)
+        .unwrap();
+    assert!(zip.by_name("[Content_Types].xml").is_ok() && zip.by_name("_rels/.rels").is_ok());
+    assert!(model.contains("unit=\"millimeter\""));
+    assert_eq!(model.matches("<object ").count(), 2);
+    assert!(model.contains("plate\"") && model.contains("enclosure\""));
+    let preview = image::open(&png).unwrap().to_luma8();
+    assert!(preview.width() > 300 && preview.pixels().any(|p| p[0] < 100));
+
+    let cases: [(&[&str], &str, &str); 6] = [
+        (&[], "m.obj", ".stl or .3mf"),
+        (&["--shape", "oval"], "m.stl", "square, circle or hexagon"),
+        (&["--pattern", "dots"], "m.stl", "none or triangles"),
+        (&["--ascii"], "m.3mf", "--ascii is for STL"),
+        (&["--pattern-side-mm", "20"], "m2.stl", "ribs"),
+        (
+            &["--depth-mm", "5", "--pattern", "triangles"],
+            "m3.stl",
+            "depth",
+        ),
+    ];
+    for (flags, file, needle) in cases {
+        let path = dir.join(file);
+        let _ = std::fs::remove_file(&path);
+        let out = seamark(&[&base[..], flags, &[path.to_str().unwrap()]].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.contains(needle), "{flags:?}: {err}");
+        assert!(!path.exists(), "{flags:?}: a file was written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,9 +7,14 @@ use clap::{Args as ClapArgs, Subcommand};
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, GrayImage, ImageEncoder};
 use seamark::PredefinedDictionary;
+use seamark::generate::mesh::{
+    THREEMF_CONTENT_TYPES, THREEMF_RELS, check_solid, stl_ascii, stl_binary, threemf_model,
+};
+use seamark::generate::preview::{View, render};
 use seamark::generate::{
-    GridBoard, Paper, SheetSpec, SvgSide, board_image, board_rig_json, board_size_at_scale,
-    board_svg, marker_image, marker_svg, page_svg, pages_pdf, parse_ids, sheet,
+    BackPattern, EnclosureShape, EnclosureSpec, GridBoard, Paper, SheetSpec, SvgSide, board_image,
+    board_rig_json, board_size_at_scale, board_svg, enclosure, marker_image, marker_svg, page_svg,
+    pages_pdf, parse_ids, sheet,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -36,6 +41,67 @@ enum What {
     /// seamark generate sheet --dict NAME --ids 0-11,20 --marker-mm 100 [--paper a4|a3|letter]
     /// [--margin-mm M] OUT.pdf|OUT.svg.
     Sheet(SheetArgs),
+    /// The 3D binary marker as meshes to print: the pattern plate (holes where the code is dark)
+    /// and the dark enclosure that holds it, STL or 3MF (two objects, for two colours):
+    /// seamark generate enclosure --dict NAME --id N [--shape square|circle|hexagon]
+    /// [--pattern none|triangles] [...] OUT.stl|OUT.3mf.
+    Enclosure(EnclosureArgs),
+}
+
+#[derive(ClapArgs, Debug)]
+#[command(after_help = "\
+The defaults are the seed paper's 3D-BM: a 100 mm plate 1 mm thick, 100 mm in front of the
+enclosure's back wall, 10 mm clear of its side walls, 3 mm walls. Millimetres throughout; x and y
+as the marker is seen, z towards the viewer, the enclosure's outside bottom at z = 0.
+
+The plate's material is the marker's black cells (border ring and 0-bits), so in front of the dark
+enclosure the marker reads inverted: detect it with --inverted. Code cells cut off from the ring
+(islands) are tied to it by ribs one seventh of a cell wide, and cells touching only at a corner
+get a small corner fill; the command says how many. Four posts under the ring's corners carry the
+plate. --pattern triangles adds triangular ridges (20 mm pitch, 10 mm high) inside the back wall.
+
+STL (binary, or --ascii) holds plate and enclosure as closed shells; 3MF holds them as two
+objects (plate, enclosure) to print in two colours. --preview writes a shaded picture.
+
+Examples:
+  seamark generate enclosure --dict 4x4_50 --id 7 marker7.3mf --preview marker7.png
+  seamark generate enclosure --dict 4x4_50 --id 7 --shape hexagon --pattern triangles m7.stl")]
+struct EnclosureArgs {
+    /// Dictionary (a name from `seamark dictionaries`: DICT_4X4_50 or 4x4_50).
+    #[arg(long)]
+    dict: String,
+    /// Marker id in the dictionary.
+    #[arg(long)]
+    id: usize,
+    /// Cross-section of the enclosure: square, circle or hexagon.
+    #[arg(long, default_value = "square")]
+    shape: String,
+    /// Relief inside the back wall: none or triangles.
+    #[arg(long, default_value = "none")]
+    pattern: String,
+    /// Side of the pattern plate (the marker, border included), mm.
+    #[arg(long, default_value_t = 100.0, value_name = "MM")]
+    pattern_side_mm: f64,
+    /// Plate thickness, mm.
+    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    plate_mm: f64,
+    /// Gap between the plate and the side walls, mm.
+    #[arg(long, default_value_t = 10.0, value_name = "MM")]
+    clearance_mm: f64,
+    /// Distance from the back wall's inner face to the plate, mm.
+    #[arg(long, default_value_t = 100.0, value_name = "MM")]
+    depth_mm: f64,
+    /// Wall thickness, mm.
+    #[arg(long, default_value_t = 3.0, value_name = "MM")]
+    wall_mm: f64,
+    /// STL only: ASCII instead of binary.
+    #[arg(long)]
+    ascii: bool,
+    /// Also write a shaded preview picture (PNG) of the marker seen from the front and above.
+    #[arg(long, value_name = "PNG")]
+    preview: Option<PathBuf>,
+    /// Output file: .stl or .3mf.
+    out: PathBuf,
 }
 
 #[derive(ClapArgs, Debug)]
@@ -180,6 +246,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         What::Marker(a) => marker(a),
         What::Board(a) => board(a),
         What::Sheet(a) => sheet_files(a),
+        What::Enclosure(a) => enclosure_files(a),
     }
 }
 
@@ -244,6 +311,131 @@ fn marker(a: MarkerArgs) -> Result<ExitCode, CliError> {
     write_atomic_bytes(&a.out, &bytes)
         .map_err(|e| CliError::Message(format!("{}: {e}", a.out.display())))?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn enclosure_files(a: EnclosureArgs) -> Result<ExitCode, CliError> {
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let three_mf = match ext.as_deref() {
+        Some("stl") => false,
+        Some("3mf") => true,
+        _ => {
+            return Err(format!(
+                "{}: the extension chooses the format: .stl or .3mf",
+                a.out.display()
+            )
+            .into());
+        }
+    };
+    if a.ascii && three_mf {
+        return Err("--ascii is for STL; a 3MF is XML already".into());
+    }
+    if let Some(p) = &a.preview
+        && format_of(p)? != Format::Png
+    {
+        return Err(format!("--preview {}: a .png picture", p.display()).into());
+    }
+    let dict = PredefinedDictionary::from_name(&a.dict)?.get();
+    let shape = match a.shape.to_ascii_lowercase().as_str() {
+        "square" => EnclosureShape::Square,
+        "circle" => EnclosureShape::Circle,
+        "hexagon" => EnclosureShape::Hexagon,
+        other => return Err(format!("--shape {other}: square, circle or hexagon").into()),
+    };
+    let pattern = match a.pattern.to_ascii_lowercase().as_str() {
+        "none" => BackPattern::None,
+        "triangles" => BackPattern::Triangles,
+        other => return Err(format!("--pattern {other}: none or triangles").into()),
+    };
+    let spec = EnclosureSpec {
+        id: a.id,
+        shape,
+        pattern,
+        pattern_side: a.pattern_side_mm,
+        plate: a.plate_mm,
+        clearance: a.clearance_mm,
+        depth: a.depth_mm,
+        wall: a.wall_mm,
+    };
+    let built = enclosure(dict, &spec)?;
+    // The file must be a printable solid: checked here, before anything is written.
+    let stats = check_solid(built.objects.iter().flat_map(|o| o.faces()))
+        .map_err(|e| CliError::Message(format!("internal error: the mesh is not a solid: {e}")))?;
+    let bytes = if three_mf {
+        threemf_bytes(&threemf_model(&built.objects))?
+    } else if a.ascii {
+        stl_ascii(&built.objects).into_bytes()
+    } else {
+        stl_binary(
+            &built.objects,
+            &format!("seamark 3D marker {} id {}, mm", dict.name(), a.id),
+        )
+    };
+    let preview = match &a.preview {
+        Some(_) => {
+            let view = View {
+                yaw_deg: 30.0,
+                pitch_deg: 35.0,
+            };
+            Some(png_bytes(&render(
+                &built.objects,
+                &[235, 70],
+                255,
+                view,
+                3.0,
+                5.0,
+            ))?)
+        }
+        None => None,
+    };
+    write_atomic_bytes(&a.out, &bytes)
+        .map_err(|e| CliError::Message(format!("{}: {e}", a.out.display())))?;
+    if let (Some(path), Some(png)) = (&a.preview, preview) {
+        write_atomic_bytes(path, &png)
+            .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
+    }
+    let [lo, hi] = stats.bbox;
+    eprintln!(
+        "seamark: {}: {} id {} 3D marker, {:.2} x {:.2} x {:.2} mm, {} triangles, {:.0} cm3; \
+         {} island{} bridged ({} rib cell{}, ribs {:.2} mm wide), {} corner fill{}",
+        a.out.display(),
+        dict.name(),
+        a.id,
+        hi[0] - lo[0],
+        hi[1] - lo[1],
+        hi[2] - lo[2],
+        stats.triangles,
+        stats.volume / 1000.0,
+        built.islands,
+        if built.islands == 1 { "" } else { "s" },
+        built.rib_cells,
+        if built.rib_cells == 1 { "" } else { "s" },
+        built.rib_width,
+        built.corner_fillets,
+        if built.corner_fillets == 1 { "" } else { "s" }
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A 3MF package: the OPC content types, the root relationship and the model, stored.
+fn threemf_bytes(model: &str) -> Result<Vec<u8>, CliError> {
+    use std::io::Write as _;
+    let err = |e: &dyn std::fmt::Display| CliError::Message(format!("3MF packaging: {e}"));
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, text) in [
+        ("[Content_Types].xml", THREEMF_CONTENT_TYPES),
+        ("_rels/.rels", THREEMF_RELS),
+        ("3D/3dmodel.model", model),
+    ] {
+        zip.start_file(name, opts).map_err(|e| err(&e))?;
+        zip.write_all(text.as_bytes()).map_err(|e| err(&e))?;
+    }
+    Ok(zip.finish().map_err(|e| err(&e))?.into_inner())
 }
 
 fn sheet_files(a: SheetArgs) -> Result<ExitCode, CliError> {

@@ -1,0 +1,168 @@
+//! The 3D binary marker's meshes (`seamark::generate::enclosure`) through their STL file: closed
+//! 2-manifold solids with outward normals and the requested dimensions, for every shape and
+//! pattern; and the round trip: the plate seen from the front, in front of its dark enclosure,
+//! decodes as its id (normal detection would see nothing: the marker is inverted).
+
+use seamark::generate::mesh::{check_solid, parse_stl_binary, stl_binary, threemf_model};
+use seamark::generate::preview::{View, render};
+use seamark::generate::{BackPattern, EnclosureShape, EnclosureSpec, enclosure};
+use seamark::{Detector, DetectorParameters, PredefinedDictionary};
+
+const SHAPES: [EnclosureShape; 3] = [
+    EnclosureShape::Square,
+    EnclosureShape::Circle,
+    EnclosureShape::Hexagon,
+];
+
+/// The outer half-widths the spec asks for: the inner cross-section clears the plate's corners by
+/// the clearance, the wall adds its thickness along every side's normal.
+fn expected_half_widths(spec: &EnclosureSpec) -> (f64, f64) {
+    let h = spec.pattern_side / 2.0;
+    match spec.shape {
+        EnclosureShape::Square => {
+            let a = h + spec.clearance + spec.wall;
+            (a, a)
+        }
+        EnclosureShape::Circle => {
+            let r = (h * 2f64.sqrt() + spec.clearance + spec.wall)
+                / (std::f64::consts::PI / 96.0).cos();
+            (r, r)
+        }
+        EnclosureShape::Hexagon => {
+            let a = h * (3f64.sqrt() + 1.0) / 2.0 + spec.clearance + spec.wall;
+            (a / (std::f64::consts::PI / 6.0).cos(), a)
+        }
+    }
+}
+
+/// Every coordinate of two boxes within 0.01 mm.
+fn within_0_01(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2]) -> bool {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .all(|(x, y)| (x - y).abs() <= 0.01)
+}
+
+#[test]
+fn meshes_are_closed_outward_solids_of_the_requested_size() {
+    let dict = PredefinedDictionary::Dict4x4_50.get();
+    for shape in SHAPES {
+        for pattern in [BackPattern::None, BackPattern::Triangles] {
+            for (side, depth, clearance, wall, plate) in
+                [(100.0, 100.0, 10.0, 3.0, 1.0), (60.0, 45.5, 7.25, 2.0, 1.5)]
+            {
+                let spec = EnclosureSpec {
+                    shape,
+                    pattern,
+                    pattern_side: side,
+                    depth,
+                    clearance,
+                    wall,
+                    plate,
+                    ..EnclosureSpec::paper_defaults(13)
+                };
+                let e = enclosure(dict, &spec).unwrap();
+                let what = format!("{shape:?} {pattern:?} {side} mm");
+                // The whole STL: every edge used once each way, positive volume.
+                let stl = stl_binary(&e.objects, "test");
+                let faces = parse_stl_binary(&stl).unwrap();
+                let all = check_solid(faces.iter().copied())
+                    .unwrap_or_else(|err| panic!("{what}: {err}"));
+                let (rx, ry) = expected_half_widths(&spec);
+                let height = wall + depth + plate;
+                let want = [[-rx, -ry, 0.0], [rx, ry, height]];
+                assert!(
+                    within_0_01(&all.bbox, &want),
+                    "{what}: bbox {:?}, want {want:?}",
+                    all.bbox
+                );
+                // Each object alone: the plate is `side × side × plate` at the rim.
+                let plate_stats = check_solid(e.objects[0].faces()).unwrap();
+                let h = side / 2.0;
+                let want = [[-h, -h, height - plate], [h, h, height]];
+                assert!(
+                    within_0_01(&plate_stats.bbox, &want),
+                    "{what}: plate {:?}",
+                    plate_stats.bbox
+                );
+                let body = check_solid(e.objects[1].faces()).unwrap();
+                // The cup alone holds at least its back wall's and side walls' volume.
+                assert!(
+                    body.volume > (2.0 * rx) * (2.0 * ry) * wall * 0.5,
+                    "{what}: {}",
+                    body.volume
+                );
+                assert!(
+                    plate_stats.volume < side * side * plate,
+                    "{what}: the plate has holes"
+                );
+                assert!((all.volume - body.volume - plate_stats.volume).abs() < 1e-6 * all.volume);
+                // The 3MF model lists both objects with all their triangles.
+                let model = threemf_model(&e.objects);
+                assert_eq!(model.matches("<object ").count(), 2);
+                assert_eq!(model.matches("<triangle ").count(), all.triangles);
+            }
+        }
+    }
+}
+
+fn decode_front(e: &seamark::generate::Enclosure, dict: &seamark::Dictionary) -> Vec<u32> {
+    // Plate white-ish, enclosure dark, outside mid-grey: straight from the front, 3 px/mm.
+    let img = render(&e.objects, &[230, 40], 128, View::FRONT, 3.0, 15.0);
+    let params = DetectorParameters {
+        detect_inverted_marker: true,
+        ..Default::default()
+    };
+    Detector::new(dict, params)
+        .unwrap()
+        .detect(&img)
+        .unwrap()
+        .markers
+        .iter()
+        .map(|m| m.id)
+        .collect()
+}
+
+#[test]
+fn the_plate_seen_from_the_front_decodes_as_its_id() {
+    // Every id of DICT_4X4_50 in the square enclosure (islands of every kind), every shape with
+    // the relief for a few, and one id of each marker size.
+    let d4 = PredefinedDictionary::Dict4x4_50.get();
+    let mut bridged = 0;
+    for id in 0..d4.len() {
+        let e = enclosure(d4, &EnclosureSpec::paper_defaults(id)).unwrap();
+        bridged += e.islands;
+        assert_eq!(decode_front(&e, d4), vec![id as u32], "DICT_4X4_50 id {id}");
+    }
+    assert!(
+        bridged > 0,
+        "no island among 50 markers: the rib code went untested"
+    );
+    for shape in SHAPES {
+        for id in [0, 17, 49] {
+            let spec = EnclosureSpec {
+                shape,
+                pattern: BackPattern::Triangles,
+                ..EnclosureSpec::paper_defaults(id)
+            };
+            let e = enclosure(d4, &spec).unwrap();
+            assert_eq!(decode_front(&e, d4), vec![id as u32], "{shape:?} id {id}");
+        }
+    }
+    for d in [
+        PredefinedDictionary::Dict5x5_100,
+        PredefinedDictionary::Dict6x6_250,
+        PredefinedDictionary::Dict7x7_1000,
+        PredefinedDictionary::ArucoOriginal,
+        PredefinedDictionary::AprilTag36h11,
+    ] {
+        let dict = d.get();
+        let id = dict.len() / 3;
+        let spec = EnclosureSpec {
+            shape: EnclosureShape::Hexagon,
+            ..EnclosureSpec::paper_defaults(id)
+        };
+        let e = enclosure(dict, &spec).unwrap();
+        assert_eq!(decode_front(&e, dict), vec![id as u32], "{d} id {id}");
+    }
+}
