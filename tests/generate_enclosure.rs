@@ -3,10 +3,12 @@
 //! pattern; and the round trip: the plate seen from the front, in front of its dark enclosure,
 //! decodes as its id (normal detection would see nothing: the marker is inverted).
 
+mod common;
+
 use seamark::generate::mesh::{check_solid, parse_stl_binary, stl_binary, threemf_model};
 use seamark::generate::preview::{View, render};
 use seamark::generate::{BackPattern, EnclosureShape, EnclosureSpec, enclosure};
-use seamark::{Detector, DetectorParameters, PredefinedDictionary};
+use seamark::{Detector, DetectorParameters, Method, PredefinedDictionary, Select};
 
 const SHAPES: [EnclosureShape; 3] = [
     EnclosureShape::Square,
@@ -47,7 +49,12 @@ fn within_0_01(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2]) -> bool {
 fn meshes_are_closed_outward_solids_of_the_requested_size() {
     let dict = PredefinedDictionary::Dict4x4_50.get();
     for shape in SHAPES {
-        for pattern in [BackPattern::None, BackPattern::Triangles] {
+        for (pattern, mount_holes) in [
+            (BackPattern::None, false),
+            (BackPattern::Triangles, false),
+            (BackPattern::None, true),
+            (BackPattern::Triangles, true),
+        ] {
             for (side, depth, clearance, wall, plate) in
                 [(100.0, 100.0, 10.0, 3.0, 1.0), (60.0, 45.5, 7.25, 2.0, 1.5)]
             {
@@ -59,10 +66,11 @@ fn meshes_are_closed_outward_solids_of_the_requested_size() {
                     clearance,
                     wall,
                     plate,
+                    mount_holes,
                     ..EnclosureSpec::paper_defaults(13)
                 };
                 let e = enclosure(dict, &spec).unwrap();
-                let what = format!("{shape:?} {pattern:?} {side} mm");
+                let what = format!("{shape:?} {pattern:?} holes {mount_holes} {side} mm");
                 // The whole STL: every edge used once each way, positive volume.
                 let stl = stl_binary(&e.objects, "test");
                 let faces = parse_stl_binary(&stl).unwrap();
@@ -143,6 +151,7 @@ fn the_plate_seen_from_the_front_decodes_as_its_id() {
             let spec = EnclosureSpec {
                 shape,
                 pattern: BackPattern::Triangles,
+                mount_holes: true,
                 ..EnclosureSpec::paper_defaults(id)
             };
             let e = enclosure(d4, &spec).unwrap();
@@ -165,4 +174,141 @@ fn the_plate_seen_from_the_front_decodes_as_its_id() {
         let e = enclosure(dict, &spec).unwrap();
         assert_eq!(decode_front(&e, dict), vec![id as u32], "{d} id {id}");
     }
+}
+
+/// The generated plate (its ribs and corner fills included) rendered by the scene simulator in
+/// its enclosure, with the relief, in turbid water, face-on and 20° and 40° from the side: the
+/// underwater method (both polarities, every threshold) decodes it as its id at every angle, and
+/// OpenCV's default inverted detection face-on. (Obliquely the default detection can lose it:
+/// at 20° the square and hexagonal enclosures show the lit relief through the side gap, which
+/// breaks the dark ring around the plate — measured when this test was written.)
+#[test]
+fn the_plate_rendered_by_the_simulator_in_water_at_an_angle_decodes_as_its_id() {
+    use seamark::pose::{Camera, Pose};
+    use seamark::simulate::rng::Rng;
+    use seamark::simulate::{
+        Enclosure, MarkerKind, MarkerModel, PlacedMarker, Scene, Sensor, Spotlight, Structure,
+        Water, render_radiance,
+    };
+    let dict = PredefinedDictionary::Dict4x4_50.get();
+    let gray = |img: &image::RgbImage| {
+        image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
+            let p = img.get_pixel(x, y);
+            let v = (4899 * p[0] as u32 + 9617 * p[1] as u32 + 1868 * p[2] as u32 + 8192) >> 14;
+            image::Luma([v as u8])
+        })
+    };
+    // Id 0 has an island (bridged); id 17 none. Emulated suites (SEAMARK_TEST_STRIDE) take every
+    // N-th view.
+    let views: Vec<(EnclosureShape, usize, f64)> = SHAPES
+        .iter()
+        .flat_map(|&shape| {
+            [(0, 0.0), (0, 20.0), (0, 40.0), (17, 20.0)].map(|(id, angle)| (shape, id, angle))
+        })
+        .collect();
+    let mut rendered = 0;
+    for &(shape, id, angle) in views.iter().step_by(common::stride()) {
+        rendered += 1;
+        {
+            let spec = EnclosureSpec {
+                shape,
+                pattern: BackPattern::Triangles,
+                ..EnclosureSpec::paper_defaults(id)
+            };
+            let e = enclosure(dict, &spec).unwrap();
+            let kind = MarkerKind::Binary3d(Enclosure {
+                shape: match shape {
+                    EnclosureShape::Square => seamark::simulate::EnclosureShape::Square,
+                    EnclosureShape::Circle => seamark::simulate::EnclosureShape::Circle,
+                    EnclosureShape::Hexagon => seamark::simulate::EnclosureShape::Hexagon,
+                },
+                clearance: spec.clearance / 1000.0,
+                depth: spec.depth / 1000.0,
+                wall: spec.wall / 1000.0,
+                relief_period: Some(0.02),
+            });
+            let model = MarkerModel::from_modules(
+                e.plate_mask.clone(),
+                e.mask_side,
+                spec.pattern_side / 1000.0,
+                kind,
+            );
+            // About the marker's vertical axis, 0.5 m away.
+            let (c, s) = (angle.to_radians().cos(), angle.to_radians().sin());
+            let r = [[c, 0.0, s], [0.0, -1.0, 0.0], [s, 0.0, -c]];
+            let pose = Pose::from_rotation_tvec(r, [0.0, 0.0, 0.5]);
+            let standoff = model.standoff();
+            let mut structure_pose = pose;
+            structure_pose.tvec[2] += standoff;
+            let scene = Scene {
+                width: 640,
+                height: 480,
+                camera: Camera::new(700.0, 700.0, 319.5, 239.5).unwrap(),
+                markers: vec![PlacedMarker {
+                    model,
+                    pose,
+                    fouling: 0.0,
+                    fouling_seed: 0,
+                }],
+                structure: Structure {
+                    pose: structure_pose,
+                    albedo: [0.3, 0.3, 0.3],
+                    texture_seed: 3,
+                    fouling: 0.0,
+                },
+                water: Water {
+                    attenuation: [0.4, 0.2, 0.3],
+                    veil: [0.05, 0.12, 0.1],
+                    ambient: [0.6, 0.9, 0.8],
+                },
+                spotlight: Some(Spotlight {
+                    position: [0.05, -0.05, 0.0],
+                    direction: [0.0, 0.0, 1.0],
+                    half_angle: 0.8,
+                    intensity: 2.0,
+                    backscatter: 0.1,
+                }),
+                up: [0.0, -1.0, 0.0],
+            };
+            let sensor = Sensor {
+                blur_sigma: 0.5,
+                snow_per_mpx: 0.0,
+                exposure: 1.0,
+                noise_sigma: 2.0,
+            };
+            let rgb = seamark::simulate::sensor::expose(
+                render_radiance(&scene, 2),
+                scene.width,
+                scene.height,
+                &sensor,
+                &mut Rng::new(id as u64),
+            );
+            let img = gray(&rgb);
+            let ids = |d: Detector| -> Vec<u32> {
+                d.detect(&img)
+                    .unwrap()
+                    .markers
+                    .iter()
+                    .map(|m| m.id)
+                    .collect()
+            };
+            let underwater = Detector::new(dict, DetectorParameters::default())
+                .unwrap()
+                .with_method(Method::Underwater, Select::First);
+            assert_eq!(
+                ids(underwater),
+                vec![id as u32],
+                "{shape:?} id {id} at {angle}°"
+            );
+            if angle == 0.0 {
+                let params = DetectorParameters {
+                    detect_inverted_marker: true,
+                    ..Default::default()
+                };
+                let inverted = Detector::new(dict, params).unwrap();
+                assert_eq!(ids(inverted), vec![id as u32], "{shape:?} id {id} face-on");
+            }
+        }
+    }
+    assert!(rendered >= 12 / common::stride(), "{rendered} views");
 }

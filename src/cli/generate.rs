@@ -36,7 +36,7 @@ enum What {
     /// seamark generate board --dict NAME --markers-x X --markers-y Y --marker-length M
     /// --separation S [--first-id K] [--px-per-metre P | --size WxH] OUT --rig RIG.json.
     Board(BoardArgs),
-    /// Markers to print at true size, with id and dictionary beside each and cut marks, on as
+    /// Markers to print at true size, with id and dictionary under each and cut marks, on as
     /// many pages as needed (PDF, or one SVG per page):
     /// seamark generate sheet --dict NAME --ids 0-11,20 --marker-mm 100 [--paper a4|a3|letter]
     /// [--margin-mm M] OUT.pdf|OUT.svg.
@@ -58,7 +58,8 @@ The plate's material is the marker's black cells (border ring and 0-bits), so in
 enclosure the marker reads inverted: detect it with --inverted. Code cells cut off from the ring
 (islands) are tied to it by ribs one seventh of a cell wide, and cells touching only at a corner
 get a small corner fill; the command says how many. Four posts under the ring's corners carry the
-plate. --pattern triangles adds triangular ridges (20 mm pitch, 10 mm high) inside the back wall.
+plate. --pattern triangles adds triangular ridges (20 mm pitch, 10 mm high) inside the back wall;
+--mount-holes four 4.5 mm square screw holes through it.
 
 STL (binary, or --ascii) holds plate and enclosure as closed shells; 3MF holds them as two
 objects (plate, enclosure) to print in two colours. --preview writes a shaded picture.
@@ -94,6 +95,10 @@ struct EnclosureArgs {
     /// Wall thickness, mm.
     #[arg(long, default_value_t = 3.0, value_name = "MM")]
     wall_mm: f64,
+    /// Four square 4.5 mm through-holes in the back wall for M4 screws (on the diagonals, a
+    /// quarter of the plate side from the centre; the relief keeps clear of them).
+    #[arg(long)]
+    mount_holes: bool,
     /// STL only: ASCII instead of binary.
     #[arg(long)]
     ascii: bool,
@@ -359,6 +364,7 @@ fn enclosure_files(a: EnclosureArgs) -> Result<ExitCode, CliError> {
         clearance: a.clearance_mm,
         depth: a.depth_mm,
         wall: a.wall_mm,
+        mount_holes: a.mount_holes,
     };
     let built = enclosure(dict, &spec)?;
     // The file must be a printable solid: checked here, before anything is written.

@@ -52,8 +52,9 @@ enum Command {
     /// marker, dataset, method and range, time per method, the rig pose over the frames:
     /// seamark report [--truth FILE] [--frames FILE] --out DIR INPUT.jsonl...
     Report(report::Args),
-    /// Make markers from the same dictionaries: seamark generate marker --dict NAME --id N
-    /// --size PX [--border-bits B] [--invert] OUT.png|OUT.pgm|OUT.svg.
+    /// Make markers from the same dictionaries: seamark generate marker | board | sheet |
+    /// enclosure (images and boards identical to OpenCV's, print sheets at true size, the 3D
+    /// marker as STL/3MF).
     Generate(generate::Args),
 }
 

@@ -44,6 +44,8 @@ const RIDGE_HEIGHT: f64 = 10.0;
 const RIDGE_FLAT: f64 = 0.5;
 /// Segments of the circular enclosure (a multiple of 4: the bounding box is exact).
 const CIRCLE_SEGMENTS: usize = 96;
+/// Mount hole side (an M4 screw's clearance).
+const HOLE: f64 = 4.5;
 
 /// Cross-section of the enclosure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,6 +86,9 @@ pub struct EnclosureSpec {
     pub depth: f64,
     /// Wall (and back wall) thickness.
     pub wall: f64,
+    /// Four square through-holes in the back wall for M4 screws (4.5 mm, on the diagonals at a
+    /// quarter of the plate side from the centre).
+    pub mount_holes: bool,
 }
 
 impl EnclosureSpec {
@@ -99,6 +104,7 @@ impl EnclosureSpec {
             clearance: 10.0,
             depth: 100.0,
             wall: 3.0,
+            mount_holes: false,
         }
     }
 
@@ -179,7 +185,22 @@ pub fn enclosure(dict: &Dictionary, spec: &EnclosureSpec) -> Result<Enclosure, E
     let n = t * SUB;
     let top = spec.wall + spec.depth + spec.plate;
     let plate = extrude_mask(&mask, n, spec.pattern_side, top - spec.plate, top);
-    let mut shells = vec![cup(spec)];
+    let holes: Vec<[f64; 2]> = if spec.mount_holes {
+        let d = spec.pattern_side / 4.0;
+        [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .iter()
+            .map(|&(sx, sy)| [sx * d, sy * d])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if spec.mount_holes && spec.pattern_side / 4.0 - HOLE / 2.0 < 2.0 {
+        return Err(Error::InvalidArgument(format!(
+            "mount holes need a plate of at least {} mm",
+            4.0 * (HOLE / 2.0 + 2.0)
+        )));
+    }
+    let mut shells = vec![cup(spec, &holes)];
     // Posts under the ring's corners, three fifths of a cell wide, centred in the ring.
     let post = 0.6 * cell;
     let centre = spec.pattern_side / 2.0 - cell / 2.0;
@@ -194,7 +215,10 @@ pub fn enclosure(dict: &Dictionary, spec: &EnclosureSpec) -> Result<Enclosure, E
         ));
     }
     if spec.pattern == BackPattern::Triangles {
-        shells.extend(ridges(spec, &posts, post));
+        // Ridges keep clear of the posts and of the holes (a screw head needs the flat floor).
+        let mut obstacles: Vec<([f64; 2], f64)> = posts.iter().map(|&p| (p, post)).collect();
+        obstacles.extend(holes.iter().map(|&h| (h, HOLE + 6.0)));
+        shells.extend(ridges(spec, &obstacles));
     }
     Ok(Enclosure {
         objects: vec![
@@ -435,8 +459,9 @@ fn outer_radii(spec: &EnclosureSpec) -> (f64, f64) {
     (rx, ry)
 }
 
-/// The cup: bottom, outer walls, rim, inner walls and the floor of the cavity.
-fn cup(spec: &EnclosureSpec) -> Shell {
+/// The cup: bottom, outer walls, rim, inner walls and the floor of the cavity; with mount holes,
+/// the back wall's two faces leave the holes open and the holes get their four walls.
+fn cup(spec: &EnclosureSpec, holes: &[[f64; 2]]) -> Shell {
     let (inner, outer) = polygons(spec);
     let top = spec.wall + spec.depth + spec.plate;
     let floor = spec.wall;
@@ -446,23 +471,173 @@ fn cup(spec: &EnclosureSpec) -> Shell {
     for k in 0..m {
         let (o0, o1) = (outer[k], outer[(k + 1) % m]);
         let (i0, i1) = (inner[k], inner[(k + 1) % m]);
-        // Bottom (−z): fan from the centre, clockwise seen from above.
-        s.triangle([0.0, 0.0, 0.0], at(o1, 0.0), at(o0, 0.0));
         // Outer wall.
         s.quad(at(o0, 0.0), at(o1, 0.0), at(o1, top), at(o0, top));
         // Rim (+z).
         s.quad(at(o0, top), at(o1, top), at(i1, top), at(i0, top));
         // Inner wall, facing the cavity.
         s.quad(at(i1, floor), at(i0, floor), at(i0, top), at(i1, top));
-        // Floor of the cavity (+z).
-        s.triangle([0.0, 0.0, floor], at(i0, floor), at(i1, floor));
+    }
+    // Bottom (−z) and cavity floor (+z).
+    back_face(&mut s, &outer, holes, 0.0, false);
+    back_face(&mut s, &inner, holes, floor, true);
+    for h in holes {
+        let (x0, x1, y0, y1) = (
+            h[0] - HOLE / 2.0,
+            h[0] + HOLE / 2.0,
+            h[1] - HOLE / 2.0,
+            h[1] + HOLE / 2.0,
+        );
+        // Walls facing the hole's axis.
+        s.quad(
+            [x0, y0, 0.0],
+            [x0, y0, floor],
+            [x1, y0, floor],
+            [x1, y0, 0.0],
+        );
+        s.quad(
+            [x1, y0, 0.0],
+            [x1, y0, floor],
+            [x1, y1, floor],
+            [x1, y1, 0.0],
+        );
+        s.quad(
+            [x1, y1, 0.0],
+            [x1, y1, floor],
+            [x0, y1, floor],
+            [x0, y1, 0.0],
+        );
+        s.quad(
+            [x0, y1, 0.0],
+            [x0, y1, floor],
+            [x0, y0, floor],
+            [x0, y0, 0.0],
+        );
     }
     s
 }
 
+/// One face of the back wall at height `z`: the convex polygon `poly` (counter-clockwise about
+/// the origin) less the square holes, facing +z when `up`. Without holes a fan from the centre.
+/// With holes: a central square holding them is cut into a grid on the holes' edges (every cell
+/// but the holes a quad), and the ring between the polygon and that square's subdivided boundary
+/// is triangulated by merging the two vertex sequences by angle (both are convex and contain the
+/// centre).
+fn back_face(s: &mut Shell, poly: &[[f64; 2]], holes: &[[f64; 2]], z: f64, up: bool) {
+    let tri = |s: &mut Shell, a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        let (a, b, c) = ([a[0], a[1], z], [b[0], b[1], z], [c[0], c[1], z]);
+        if up {
+            s.triangle(a, b, c)
+        } else {
+            s.triangle(a, c, b)
+        }
+    };
+    let m = poly.len();
+    if holes.is_empty() {
+        for k in 0..m {
+            tri(s, [0.0, 0.0], poly[k], poly[(k + 1) % m]);
+        }
+        return;
+    }
+    let reach = holes
+        .iter()
+        .map(|h| h[0].abs().max(h[1].abs()))
+        .fold(0.0, f64::max);
+    let c = reach + HOLE / 2.0 + 2.0;
+    let mut lines = vec![-c, c];
+    for h in holes {
+        lines.extend([
+            h[0] - HOLE / 2.0,
+            h[0] + HOLE / 2.0,
+            h[1] - HOLE / 2.0,
+            h[1] + HOLE / 2.0,
+        ]);
+    }
+    lines.sort_by(f64::total_cmp);
+    lines.dedup();
+    let in_hole = |x: f64, y: f64| {
+        holes
+            .iter()
+            .any(|h| (x - h[0]).abs() < HOLE / 2.0 && (y - h[1]).abs() < HOLE / 2.0)
+    };
+    for wy in lines.windows(2) {
+        for wx in lines.windows(2) {
+            if in_hole((wx[0] + wx[1]) / 2.0, (wy[0] + wy[1]) / 2.0) {
+                continue;
+            }
+            let (a, b) = ([wx[0], wy[0]], [wx[1], wy[0]]);
+            let (cc, d) = ([wx[1], wy[1]], [wx[0], wy[1]]);
+            tri(s, a, b, cc);
+            tri(s, a, cc, d);
+        }
+    }
+    // The square's boundary, counter-clockwise from its bottom-left corner, through every line.
+    let n = lines.len();
+    let mut ring: Vec<[f64; 2]> = Vec::new();
+    ring.extend((0..n - 1).map(|i| [lines[i], -c]));
+    ring.extend((0..n - 1).map(|i| [c, lines[i]]));
+    ring.extend((0..n - 1).map(|i| [lines[n - 1 - i], c]));
+    ring.extend((0..n - 1).map(|i| [-c, lines[n - 1 - i]]));
+    let angle = |p: [f64; 2]| {
+        let a = p[1].atan2(p[0]);
+        if a < 0.0 {
+            a + std::f64::consts::TAU
+        } else {
+            a
+        }
+    };
+    // Start both sequences at their smallest angle, then advance the one whose next vertex
+    // comes first around the centre, unless the triangle that makes would be flipped or its new
+    // side would cut through the square (a ring vertex hidden from the polygon's vertex behind
+    // a corner of the square): then the other.
+    let start = |v: &[[f64; 2]]| {
+        (0..v.len())
+            .min_by(|&a, &b| angle(v[a]).total_cmp(&angle(v[b])))
+            .unwrap()
+    };
+    let (ps, rs) = (start(poly), start(&ring));
+    let (mut i, mut j) = (0, 0);
+    let (pn, rn) = (poly.len(), ring.len());
+    let p_at = |k: usize| poly[(ps + k) % pn];
+    let r_at = |k: usize| ring[(rs + k + rn) % rn];
+    let unwrap = |a: f64, k: usize, len: usize| {
+        if k >= len {
+            a + std::f64::consts::TAU
+        } else {
+            a
+        }
+    };
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+    };
+    // Ring vertex k is visible from p (outside the square) when p is outside one of its edges.
+    let visible = |p: [f64; 2], k: usize| {
+        orient(r_at(k), r_at(k + 1), p) < 0.0 || orient(r_at(k + rn - 1), r_at(k), p) < 0.0
+    };
+    while i < pn || j < rn {
+        let can_p =
+            i < pn && orient(p_at(i), p_at(i + 1), r_at(j)) > 0.0 && visible(p_at(i + 1), j);
+        let can_r =
+            j < rn && orient(r_at(j + 1), r_at(j), p_at(i)) > 0.0 && visible(p_at(i), j + 1);
+        let next_p = unwrap(angle(p_at(i + 1)), i + 1, pn);
+        let next_r = unwrap(angle(r_at(j + 1)), j + 1, rn);
+        let take_p = match (can_p, can_r) {
+            (true, true) => next_p <= next_r,
+            (p, r) => p || !r && i < pn,
+        };
+        if take_p {
+            tri(s, p_at(i), p_at(i + 1), r_at(j));
+            i += 1;
+        } else {
+            tri(s, r_at(j + 1), r_at(j), p_at(i));
+            j += 1;
+        }
+    }
+}
+
 /// Triangular ridges along y on the floor, inside the inner polygon by 1 mm, cut around the
-/// posts with 1 mm to spare.
-fn ridges(spec: &EnclosureSpec, posts: &[[f64; 2]], post: f64) -> Vec<Shell> {
+/// obstacles (centre, side) with 1 mm to spare.
+fn ridges(spec: &EnclosureSpec, obstacles: &[([f64; 2], f64)]) -> Vec<Shell> {
     let (inner, _) = polygons(spec);
     let floor = spec.wall;
     let gap = 1.0;
@@ -493,10 +668,10 @@ fn ridges(spec: &EnclosureSpec, posts: &[[f64; 2]], post: f64) -> Vec<Shell> {
             continue;
         }
         // y intervals free of posts.
-        let mut cuts: Vec<(f64, f64)> = posts
+        let mut cuts: Vec<(f64, f64)> = obstacles
             .iter()
-            .filter(|p| p[0] + post / 2.0 + gap > xa && p[0] - post / 2.0 - gap < xb)
-            .map(|p| (p[1] - post / 2.0 - gap, p[1] + post / 2.0 + gap))
+            .filter(|(p, w)| p[0] + w / 2.0 + gap > xa && p[0] - w / 2.0 - gap < xb)
+            .map(|(p, w)| (p[1] - w / 2.0 - gap, p[1] + w / 2.0 + gap))
             .collect();
         cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut y = -reach;
@@ -544,10 +719,16 @@ mod tests {
             EnclosureShape::Circle,
             EnclosureShape::Hexagon,
         ] {
-            for pattern in [BackPattern::None, BackPattern::Triangles] {
+            for (pattern, mount_holes) in [
+                (BackPattern::None, false),
+                (BackPattern::Triangles, false),
+                (BackPattern::None, true),
+                (BackPattern::Triangles, true),
+            ] {
                 let spec = EnclosureSpec {
                     shape,
                     pattern,
+                    mount_holes,
                     ..EnclosureSpec::paper_defaults(7)
                 };
                 let e = enclosure(dict, &spec).unwrap();
@@ -558,6 +739,55 @@ mod tests {
                         });
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn back_wall_faces_cover_their_polygon_less_the_holes_once() {
+        // Overlapping or flipped triangles would not add up to the area (edges alone cannot
+        // tell): the floor's +z triangles must cover the inner polygon less four holes exactly.
+        for shape in [
+            EnclosureShape::Square,
+            EnclosureShape::Circle,
+            EnclosureShape::Hexagon,
+        ] {
+            let spec = EnclosureSpec {
+                shape,
+                mount_holes: true,
+                ..EnclosureSpec::paper_defaults(0)
+            };
+            let (inner, _) = polygons(&spec);
+            let holes = [[25.0, 25.0], [-25.0, 25.0], [-25.0, -25.0], [25.0, -25.0]];
+            for up in [true, false] {
+                let mut s = Shell::new();
+                back_face(&mut s, &inner, &holes, 3.0, up);
+                let signed: f64 = s
+                    .faces()
+                    .map(|t| {
+                        let (a, b, c) = (t[0], t[1], t[2]);
+                        ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])) / 2.0
+                    })
+                    .sum();
+                let all_positive = s.faces().all(|t| {
+                    let (a, b, c) = (t[0], t[1], t[2]);
+                    let area = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+                    (area > 0.0) == up
+                });
+                let m = inner.len();
+                let poly: f64 = (0..m)
+                    .map(|k| {
+                        let (p, q) = (inner[k], inner[(k + 1) % m]);
+                        p[0] * q[1] - q[0] * p[1]
+                    })
+                    .sum::<f64>()
+                    / 2.0;
+                let want = poly - 4.0 * HOLE * HOLE;
+                assert!(all_positive, "{shape:?} up {up}: a triangle is flipped");
+                assert!(
+                    (signed.abs() - want).abs() < 1e-6 * want,
+                    "{shape:?}: {signed} vs {want}"
+                );
             }
         }
     }

@@ -146,6 +146,26 @@ impl MarkerModel {
         }
     }
 
+    /// A marker from its face's modules: `modules × modules` values, row 0 at the top, `true`
+    /// where the printed marker is black — for a 3D marker, where its plate has material. This is
+    /// how a plate made by `seamark::generate::enclosure` (its `plate_mask`, ribs and corner
+    /// fills included) is rendered: there a module is a seventh of a cell. (A flat marker's quiet
+    /// zone is one module wide.)
+    pub fn from_modules(
+        black: Vec<bool>,
+        modules: usize,
+        side: f64,
+        kind: MarkerKind,
+    ) -> MarkerModel {
+        assert_eq!(black.len(), modules * modules, "modules × modules values");
+        MarkerModel {
+            black,
+            cells: modules,
+            side,
+            kind,
+        }
+    }
+
     /// The outer corners in OpenCV's order (top-left, top-right, bottom-right, bottom-left).
     pub fn corners(&self) -> [V3; 4] {
         let h = self.side / 2.0;
