@@ -34,10 +34,7 @@ fn stderr(out: &Output) -> String {
 
 /// A fresh empty directory under the system temp dir.
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("seamark-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::empty_temp_dir(name)
 }
 
 fn golden(fixture: &str) -> Value {

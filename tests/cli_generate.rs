@@ -13,17 +13,11 @@ use std::path::PathBuf;
 use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
-    common::seamark_cli()
-        .args(args)
-        .output()
-        .expect("run seamark")
+    common::run_seamark(args)
 }
 
 fn temp(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("seamark-cli-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::empty_temp_dir(test)
 }
 
 #[test]

@@ -13,10 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
-    common::seamark_cli()
-        .args(args)
-        .output()
-        .expect("run seamark")
+    common::run_seamark(args)
 }
 
 fn fixture(name: &str) -> PathBuf {

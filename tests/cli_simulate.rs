@@ -10,10 +10,7 @@ use std::path::PathBuf;
 use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
-    common::seamark_cli()
-        .args(args)
-        .output()
-        .expect("run seamark")
+    common::run_seamark(args)
 }
 
 fn temp(test: &str) -> PathBuf {

@@ -253,7 +253,7 @@ pub fn threemf_model(objects: &[Object]) -> String {
         let name: String = o
             .name
             .chars()
-            .filter(|c| c.is_ascii_alphanumeric() || *c == ' ')
+            .filter(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '_'))
             .collect();
         let _ = writeln!(
             s,

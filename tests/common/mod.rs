@@ -49,6 +49,19 @@ pub fn seamark_cli() -> std::process::Command {
     }
 }
 
+/// Runs the `seamark` binary with `args` and waits for it (its output captured).
+pub fn run_seamark(args: &[&str]) -> std::process::Output {
+    seamark_cli().args(args).output().expect("run seamark")
+}
+
+/// An empty directory under the system's temporary directory, unique to this test process.
+pub fn empty_temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("seamark-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
 /// `CARGO_TARGET_<TRIPLE>_RUNNER` for the (Linux) target these tests were built for, e.g.
 /// `CARGO_TARGET_AARCH64_UNKNOWN_LINUX_MUSL_RUNNER`.
 #[cfg(not(target_os = "wasi"))]
