@@ -49,7 +49,9 @@ pub fn seamark_cli() -> std::process::Command {
     }
 }
 
-/// Runs the `seamark` binary with `args` and waits for it (its output captured).
+/// Runs the `seamark` binary with `args` and waits for it (its output captured). Not on WASI
+/// (no processes), as [`seamark_cli`].
+#[cfg(not(target_os = "wasi"))]
 pub fn run_seamark(args: &[&str]) -> std::process::Output {
     seamark_cli().args(args).output().expect("run seamark")
 }
