@@ -192,6 +192,42 @@ def gaussian_blur(img, sigma):
     return along(along(img, 0), 1)
 
 
+def grain_field(shape, rng, amplitude, sigma):
+    """Fine texture (sand, growth, rust): white noise blurred by a Gaussian of `sigma` pixels and
+    scaled so that its standard deviation is about `amplitude` (a Gaussian of sigma s passes
+    1 / (2 sqrt(pi) s) of unit white noise's standard deviation in 2-D)."""
+    g = gaussian_blur(rng.normal(0.0, 1.0, size=shape), sigma)
+    return g * (amplitude * 2.0 * math.sqrt(math.pi) * sigma)
+
+
+def draw_clutter(refl, rng, count, size_range):
+    """Paints `count` rotated rectangles (pipes, cables, plates, growth: from thin bars to blocks)
+    of random reflectance into `refl`, in place, tested at pixel centres (the scene's blur
+    softens their edges later). Markers are drawn over them."""
+    hgt, wid = refl.shape
+    lo, hi = size_range
+    for _ in range(count):
+        cx = float(rng.uniform(0, wid))
+        cy = float(rng.uniform(0, hgt))
+        a = float(rng.uniform(lo, hi)) / 2.0
+        b = a * float(rng.choice([0.04, 0.1, 0.3, 1.0]))
+        ang = math.radians(float(rng.uniform(0, 180)))
+        level = float(rng.uniform(0.05, 0.95))
+        ca, sa = math.cos(ang), math.sin(ang)
+        r = math.ceil(a + b) + 1
+        x0, x1 = max(0, int(cx) - r), min(wid, int(cx) + r + 1)
+        y0, y1 = max(0, int(cy) - r), min(hgt, int(cy) + r + 1)
+        if x0 >= x1 or y0 >= y1:
+            continue
+        dx = np.arange(x0, x1, dtype=np.float64)[None, :] - cx
+        dy = np.arange(y0, y1, dtype=np.float64)[:, None] - cy
+        u = dx * ca + dy * sa
+        v = dy * ca - dx * sa
+        inside = (np.abs(u) < a) & (np.abs(v) < b)
+        patch = refl[y0:y1, x0:x1]
+        patch[inside] = level
+
+
 def quantize(img):
     return np.rint(np.clip(img, 0.0, 255.0)).astype(np.uint8)
 
@@ -231,6 +267,10 @@ def render(spec):
     # background reflectance: a smooth base with low-frequency texture
     base = spec.get("background", 0.55 if style == "normal" else 0.22)
     refl = base + smooth_field((h, w), rng, spec.get("texture", 0.12))
+    if "grain" in spec:
+        refl = refl + grain_field((h, w), rng, *spec["grain"])
+    if "clutter" in spec:
+        draw_clutter(refl, rng, *spec["clutter"])
     refl = np.clip(refl, 0.0, 1.0)
     d = dictionaries.dictionary(spec["dictionary"])
     count = spec["markers"]
@@ -413,4 +453,29 @@ def scene_specs():
             },
         }
     )
+    return specs
+
+
+def bench_specs():
+    """The noisy 1080p benchmark frames (issue 18: speed where frames are noisy): ten markers of
+    140-300 px on a textured, unevenly lit, cluttered background with Gaussian sensor noise of
+    sigma 6 grey levels, half of the frames printed (normal) markers, half inverted 3D markers in
+    hazy water. Not fixtures: the benchmark scripts render them into target/ (deterministic, with
+    ground truth). Seeds are fixed forever."""
+    specs = {}
+    for i in range(3):
+        specs[f"noisy_1080p_normal_{i}"] = {
+            "seed": 5100 + i, "size": (1920, 1080), "supersample": 3, "dictionary": "DICT_4X4_50",
+            "markers": 10, "side": (140, 300), "tilt": 0.08, "angle": (-45, 45), "style": "normal",
+            "background": 0.5, "texture": 0.15, "grain": (0.08, 1.5), "clutter": (90, (20, 400)),
+            "effects": {"uneven_light": 0.35, "spotlight": (0.3 + 0.2 * i, 0.4, 0.5, 0.5),
+                        "blur": 0.8, "noise": 6.0},
+        }
+        specs[f"noisy_1080p_inverted_{i}"] = {
+            "seed": 5200 + i, "size": (1920, 1080), "supersample": 3, "dictionary": "DICT_4X4_50",
+            "markers": 10, "side": (140, 300), "tilt": 0.08, "angle": (-45, 45), "style": "inverted",
+            "texture": 0.12, "grain": (0.06, 1.5), "clutter": (90, (20, 400)),
+            "effects": {"haze": 0.65, "haze_var": 0.15, "uneven_light": 0.35,
+                        "spotlight": (0.3 + 0.2 * i, 0.4, 0.5, 0.6), "blur": 1.0, "noise": 6.0},
+        }
     return specs
