@@ -21,6 +21,37 @@ fn binary(max: u32) -> impl Strategy<Value = GrayImage> {
     })
 }
 
+/// A random `w × h` image with at most 30 % foreground, from the given side ranges.
+fn sparse(
+    w: std::ops::Range<u32>,
+    h: std::ops::Range<u32>,
+) -> impl Strategy<Value = GrayImage> {
+    (w, h, 0u32..=30).prop_flat_map(|(w, h, density)| {
+        prop::collection::vec(0u32..100, (w * h) as usize).prop_map(move |px| {
+            let data = px.into_iter().map(|r| if r < density { 255 } else { 0 }).collect();
+            GrayImage::from_raw(w, h, data).unwrap()
+        })
+    })
+}
+
+/// `find_contours_filtered(img, lo, hi)` is the subsequence of `find_contours(img)` with
+/// `lo <= len <= hi`, with OpenCV's indices.
+fn check_filtered(img: &GrayImage, lo: usize, hi: usize) -> Result<(), TestCaseError> {
+    let all = find_contours(img).unwrap();
+    let kept = find_contours_filtered(img, lo, hi).unwrap();
+    prop_assert_eq!(kept.total_found(), all.len());
+    let expected: Vec<usize> = (0..all.len())
+        .filter(|&i| (lo..=hi).contains(&all[i].len()))
+        .collect();
+    prop_assert_eq!(kept.len(), expected.len());
+    for (k, &i) in expected.iter().enumerate() {
+        prop_assert_eq!(kept.opencv_index(k), Some(i));
+        prop_assert_eq!(kept.get(k), Some(all[i].points.as_slice()));
+    }
+    prop_assert_eq!(kept.get(expected.len()), None);
+    Ok(())
+}
+
 fn fg(img: &GrayImage, x: i32, y: i32) -> bool {
     x >= 0
         && y >= 0
@@ -85,19 +116,17 @@ proptest! {
 
     #[test]
     fn filter_keeps_the_subsequence_in_order(img in binary(32), lo in 0usize..12, span in 0usize..40) {
-        let all = find_contours(&img).unwrap();
-        let hi = lo + span;
-        let kept = find_contours_filtered(&img, lo, hi).unwrap();
-        prop_assert_eq!(kept.total_found(), all.len());
-        let expected: Vec<usize> = (0..all.len())
-            .filter(|&i| (lo..=hi).contains(&all[i].len()))
-            .collect();
-        prop_assert_eq!(kept.len(), expected.len());
-        for (k, &i) in expected.iter().enumerate() {
-            prop_assert_eq!(kept.opencv_index(k), Some(i));
-            prop_assert_eq!(kept.get(k), Some(all[i].points.as_slice()));
-        }
-        prop_assert_eq!(kept.get(expected.len()), None);
+        check_filtered(&img, lo, lo + span)?;
+    }
+
+    /// Wide sparse images: isolated pixels (counted, not traced, when the filter drops
+    /// one-point contours) on both sides of the scan's 64-column block edges, next to other
+    /// contours and holes.
+    #[test]
+    fn filter_counts_isolated_pixels_across_blocks(
+        img in sparse(60..200, 1..9), lo in 1usize..6, span in 0usize..30,
+    ) {
+        check_filtered(&img, lo, lo + span)?;
     }
 
     #[test]
