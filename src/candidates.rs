@@ -101,31 +101,44 @@ pub fn quads_from_contours(
     filter: &QuadFilter,
     out: &mut Vec<Candidate>,
 ) -> Result<(), Error> {
-    let max_side = i64::from(w.max(h));
     let mut approx = Vec::with_capacity(16);
     for points in contours.iter() {
-        let len = points.len();
-        polygon::approx_poly_dp_into(points, len as f64 * filter.accuracy_rate, true, &mut approx)?;
-        if approx.len() != 4 || !polygon::is_contour_convex(&approx) {
-            continue;
-        }
-        let mut min_dist_sq = (max_side * max_side) as f64;
-        for j in 0..4 {
-            let (a, b) = (approx[j], approx[(j + 1) % 4]);
-            let dx = (a.x - b.x) as f64;
-            let dy = (a.y - b.y) as f64;
-            min_dist_sq = min_dist_sq.min(dx * dx + dy * dy);
-        }
-        let min_corner_dist = len as f64 * filter.min_corner_distance_rate;
-        if min_dist_sq < min_corner_dist * min_corner_dist {
-            continue;
-        }
-        let corners = std::array::from_fn(|j| [approx[j].x as f32, approx[j].y as f32]);
-        out.push(Candidate {
-            corners,
-            contour: points.to_vec(),
-        });
+        quad_from_contour(points, (w, h), filter, &mut approx, out)?;
     }
+    Ok(())
+}
+
+/// The quadrilateral test of [`quads_from_contours`] on one contour (already within the length
+/// limits): appends its candidate to `out` if it passes. `approx` is scratch space.
+pub fn quad_from_contour(
+    points: &[Point],
+    (w, h): (u32, u32),
+    filter: &QuadFilter,
+    approx: &mut Vec<Point>,
+    out: &mut Vec<Candidate>,
+) -> Result<(), Error> {
+    let max_side = i64::from(w.max(h));
+    let len = points.len();
+    polygon::approx_poly_dp_into(points, len as f64 * filter.accuracy_rate, true, approx)?;
+    if approx.len() != 4 || !polygon::is_contour_convex(approx) {
+        return Ok(());
+    }
+    let mut min_dist_sq = (max_side * max_side) as f64;
+    for j in 0..4 {
+        let (a, b) = (approx[j], approx[(j + 1) % 4]);
+        let dx = (a.x - b.x) as f64;
+        let dy = (a.y - b.y) as f64;
+        min_dist_sq = min_dist_sq.min(dx * dx + dy * dy);
+    }
+    let min_corner_dist = len as f64 * filter.min_corner_distance_rate;
+    if min_dist_sq < min_corner_dist * min_corner_dist {
+        return Ok(());
+    }
+    let corners = std::array::from_fn(|j| [approx[j].x as f32, approx[j].y as f32]);
+    out.push(Candidate {
+        corners,
+        contour: points.to_vec(),
+    });
     Ok(())
 }
 

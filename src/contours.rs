@@ -239,7 +239,7 @@ impl ContourFinder {
         scratch.clear();
         let mut count = 0usize;
         if let Some(mut tracer) = self.prepare(binary)? {
-            tracer.scan(&mut scratch, |points, start| {
+            tracer.scan(&mut scratch, usize::MAX, |points, start, _| {
                 visit(&points[start..]);
                 points.clear();
                 count += 1;
@@ -280,6 +280,39 @@ impl ContourFinder {
         let tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
         trace_filtered(tracer, min_len, max_len, out);
         Ok(())
+    }
+
+    /// [`find_written`](Self::find_written) handing each kept contour to `visit` as soon as it
+    /// is traced, in tracing order (the **reverse** of OpenCV's list order), instead of storing
+    /// them: only the contour being traced is held (a noisy 1080p frame keeps about 10⁵ points
+    /// per threshold, 1–2 MB with the stored list). Returns the number of contours traced.
+    /// Errors: as [`find_written`](Self::find_written).
+    pub fn visit_written<F: FnMut(&[Point])>(
+        &mut self,
+        min_len: usize,
+        max_len: usize,
+        mut visit: F,
+    ) -> Result<usize, Error> {
+        let (pw, ph) = self.written.take().ok_or_else(|| {
+            Error::InvalidArgument("visit_written: no image was written (padded_buffer)".into())
+        })?;
+        if pw <= 2 || ph <= 2 {
+            return Ok(0);
+        }
+        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.clear();
+        let mut count = 0usize;
+        let mut tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
+        tracer.scan(&mut scratch, max_len, |points, start, len| {
+            if len >= min_len && len <= max_len {
+                visit(&points[start..]);
+            }
+            points.clear();
+            count += 1;
+        });
+        self.scratch = scratch;
+        Ok(count)
     }
 
     /// Sizes the label buffer for a `w × h` image; returns the padded size.
@@ -342,8 +375,7 @@ fn trace_filtered(mut tracer: Tracer<'_>, min_len: usize, max_len: usize, out: &
     let points = &mut out.points;
     let spans = &mut out.spans;
     let mut seq = 0usize;
-    tracer.scan(points, |points, start| {
-        let len = points.len() - start;
+    tracer.scan(points, max_len, |points, start, len| {
         if len >= min_len && len <= max_len {
             spans.push((start, seq));
         } else {
@@ -378,8 +410,10 @@ impl<'a> Tracer<'a> {
         }
     }
 
-    /// Raster scan; calls `done(points, start)` after each traced contour, whose points are
-    /// `points[start..]`.
+    /// Raster scan; calls `done(points, start, len)` after each traced contour of `len` points,
+    /// whose points are `points[start..]` — all of them when `len <= max_len`, otherwise only
+    /// the first `max_len` (a contour longer than any the caller keeps is still traced, for
+    /// its marks, but not stored: the outline of a whole noisy frame can have 10⁵ points).
     ///
     /// Each row is read 64 pixels at a time as a bit mask of its foreground; the scan's events
     /// are the starts of foreground runs (outer borders start there if the pixel is unmarked)
@@ -387,7 +421,13 @@ impl<'a> Tracer<'a> {
     /// pixel is marked "right"), in column order. Tracing only relabels foreground pixels, so a
     /// mask stays valid while its row is scanned; the labels themselves are read when an event
     /// is reached.
-    fn scan<F: FnMut(&mut Vec<Point>, usize)>(&mut self, points: &mut Vec<Point>, mut done: F) {
+    fn scan<F: FnMut(&mut Vec<Point>, usize, usize)>(
+        &mut self,
+        points: &mut Vec<Point>,
+        max_len: usize,
+        mut done: F,
+    ) {
+        let cap = max_len;
         let pw = self.pw;
         // The last interior column; the scan, like OpenCV's, never starts anything at x = pw − 1.
         let last = pw - 2;
@@ -414,14 +454,22 @@ impl<'a> Tracer<'a> {
                         // Start of a run of foreground: its left neighbour is background.
                         if self.labels[row0 + x] == FG {
                             let start = points.len();
-                            self.trace(row0 + x, x as i32 - 1, y as i32 - 1, false, points);
-                            done(points, start);
+                            let len = self.trace(
+                                row0 + x,
+                                x as i32 - 1,
+                                y as i32 - 1,
+                                false,
+                                cap,
+                                points,
+                            );
+                            done(points, start, len);
                         }
                     } else if self.labels[row0 + x - 1] != RIGHT {
                         // The first background pixel after a run.
                         let start = points.len();
-                        self.trace(row0 + x - 1, x as i32 - 2, y as i32 - 1, true, points);
-                        done(points, start);
+                        let len =
+                            self.trace(row0 + x - 1, x as i32 - 2, y as i32 - 1, true, cap, points);
+                        done(points, start, len);
                     }
                 }
             }
@@ -431,7 +479,17 @@ impl<'a> Tracer<'a> {
     /// Follows the border that starts at label index `i0` (image point `x0, y0`), marking it,
     /// and appends its points to `out` (OpenCV's `icvFetchContourEx`, CHAIN_APPROX_NONE).
     #[inline]
-    fn trace(&mut self, i0: usize, x0: i32, y0: i32, hole: bool, out: &mut Vec<Point>) {
+    ///
+    /// Returns the contour's length; only its first `cap` points are appended.
+    fn trace(
+        &mut self,
+        i0: usize,
+        x0: i32,
+        y0: i32,
+        hole: bool,
+        cap: usize,
+        out: &mut Vec<Point>,
+    ) -> usize {
         let labels = &mut *self.labels;
         let off = &self.off;
         let at = |i: usize, s: usize| i.wrapping_add_signed(off[s]);
@@ -449,12 +507,15 @@ impl<'a> Tracer<'a> {
         if s == s_end {
             // Isolated pixel.
             labels[i0] = RIGHT;
-            out.push(Point::new(x0, y0));
-            return;
+            if cap > 0 {
+                out.push(Point::new(x0, y0));
+            }
+            return 1;
         }
 
         let (mut x, mut y) = (x0, y0);
         let mut i3 = i0;
+        let mut n = 0usize;
         loop {
             let back = s;
             // Counter-clockwise from the direction after `back`. The previous pixel (at
@@ -478,7 +539,10 @@ impl<'a> Tracer<'a> {
             } else if labels[i3] == FG {
                 labels[i3] = VISITED;
             }
-            out.push(Point::new(x, y));
+            if n < cap {
+                out.push(Point::new(x, y));
+            }
+            n += 1;
             x += DX[d];
             y += DY[d];
             if i4 == i0 && i3 == i1 {
@@ -487,6 +551,7 @@ impl<'a> Tracer<'a> {
             i3 = i4;
             s = (d + 4) & 7;
         }
+        n
     }
 }
 

@@ -9,8 +9,9 @@
 
 use crate::bits::{self, BitParams};
 use crate::candidates::{self, Candidate, GroupParams, QuadFilter, SelectedCandidate};
-use crate::contours::{ContourFinder, Contours};
+use crate::contours::ContourFinder;
 use crate::detection::{Detection, Marker};
+use crate::geometry::Point;
 use crate::method::{self, Method, Select};
 use crate::params::{CornerRefineMethod, DetectorParameters};
 use crate::preprocess::{self, AdaptiveThresholdParams};
@@ -42,7 +43,8 @@ fn par_map<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync + Send) ->
 struct Scratch {
     adaptive: preprocess::AdaptiveScratch,
     finder: ContourFinder,
-    contours: Contours,
+    /// `approxPolyDP`'s output for the contour being tested.
+    approx: Vec<Point>,
 }
 
 /// Buffers kept by a [`Detector`] for reuse, one per concurrently running task. (A `Mutex` only
@@ -159,6 +161,27 @@ impl Detector {
             Method::Normalize => self.detect_markers(&preprocess::method_normalize(gray)),
             Method::Iterative => Ok(self.detect_iterative(gray)?.detection),
             Method::Underwater => Ok(self.detect_underwater(gray)?.detection),
+        }
+    }
+
+    /// [`detect`](Self::detect) on an image the caller no longer needs. The same result; the
+    /// `clahe` method drops the image once CLAHE has read it and `normalize` works in place, so
+    /// a frame buffer less is alive at the peak (the other methods read `gray` to the end).
+    pub fn detect_owned(&self, gray: GrayImage) -> Result<Detection, Error> {
+        match self.method {
+            Method::Clahe => {
+                let pre = preprocess::method_clahe_owned(
+                    gray,
+                    &preprocess::MethodClaheParams::default(),
+                )?;
+                self.detect_markers(&pre)
+            }
+            Method::Normalize => {
+                let mut gray = gray;
+                preprocess::method_normalize_in_place(&mut gray);
+                self.detect_markers(&gray)
+            }
+            _ => self.detect(&gray),
         }
     }
 
@@ -499,28 +522,16 @@ impl Detector {
             .collect();
         let (gw, gh) = grey.dimensions();
         let (min_len, max_len) = filter.length_limits(gw, gh);
-        // The searched part of the image (Aruco3 searches a resized image: never limited).
+        // The searched part of the image (Aruco3 searches a resized image: never limited),
+        // read in place (no copy of the window).
         let window = window.filter(|_| segmentation.is_none() && !p.use_aruco3_detection);
-        let cropped = window.map(|r| {
-            // Row by row into a pooled buffer (fresh pages and per-pixel copies cost more).
-            let mut buf = self.images.take();
-            buf.clear();
-            let (x, w) = (r.x as usize, r.w as usize);
-            for row in grey
-                .as_raw()
-                .chunks_exact(gw as usize)
-                .skip(r.y as usize)
-                .take(r.h as usize)
-            {
-                buf.extend_from_slice(&row[x..x + w]);
-            }
-            preprocess::image_from_vec(r.w, r.h, buf)
-        });
-        let (search, (ox, oy)) = match (&cropped, window) {
-            (Some(c), Some(r)) => (c, (r.x as i32, r.y as i32)),
-            _ => (grey, (0, 0)),
+        let (search, (ox, oy)) = match window
+            .and_then(|r| preprocess::GrayView::window(grey, r.x, r.y, r.w, r.h).map(|v| (v, r)))
+        {
+            Some((v, r)) => (v, (r.x as i32, r.y as i32)),
+            None => (preprocess::GrayView::of(grey), (0, 0)),
         };
-        let (sw, sh) = search.dimensions();
+        let (sw, sh) = (search.width() as u32, search.height() as u32);
         let per_scale = par_map(scales, |win| -> Result<Vec<Candidate>, Error> {
             // _threshold: an even window is made odd.
             let win = if win % 2 == 0 { win + 1 } else { win };
@@ -540,11 +551,31 @@ impl Detector {
                     stride,
                     &mut s.adaptive,
                 )?;
-                s.finder.find_written(min_len, max_len, &mut s.contours)?;
+                // Each kept contour is tested as soon as it is traced (no stored contour list:
+                // less memory, and its points are still in cache); tracing order is the
+                // reverse of OpenCV's, so the quads are reversed afterwards. Every test on a
+                // quad depends on coordinate differences and the full image's size only, so
+                // quads found in the window are translated afterwards.
                 let mut quads = Vec::new();
-                // Every test on a quad depends on coordinate differences and the full image's
-                // size only, so quads found in the window are translated afterwards.
-                candidates::quads_from_contours(&s.contours, (gw, gh), &filter, &mut quads)?;
+                let mut failed = None;
+                let approx = &mut s.approx;
+                s.finder.visit_written(min_len, max_len, |points| {
+                    if failed.is_none()
+                        && let Err(e) = candidates::quad_from_contour(
+                            points,
+                            (gw, gh),
+                            &filter,
+                            approx,
+                            &mut quads,
+                        )
+                    {
+                        failed = Some(e);
+                    }
+                })?;
+                if let Some(e) = failed {
+                    return Err(e);
+                }
+                quads.reverse();
                 if (ox, oy) != (0, 0) {
                     for q in &mut quads {
                         q.translate(ox, oy);
@@ -553,9 +584,6 @@ impl Detector {
                 Ok(quads)
             })
         });
-        if let Some(c) = cropped {
-            self.images.put(c.into_raw());
-        }
         let mut all = Vec::new();
         for c in per_scale {
             all.extend(c?);

@@ -209,6 +209,22 @@ fn detection_matches_opencv_on_every_fixture() {
             0.0,
             true,
         );
+        // The CLI's path: the image handed over (CLAHE drops it, normalisation works in place).
+        for (m, name, golden) in [
+            (Method::Clahe, "clahe", &g.methods.clahe),
+            (Method::Normalize, "normalize", &g.methods.normalize),
+        ] {
+            let owned = detector(m, Select::First)
+                .detect_owned(gray.clone())
+                .unwrap();
+            compare(
+                &format!("{} [method {name}, detect_owned]", f.name),
+                &owned,
+                golden,
+                0.0,
+                true,
+            );
+        }
         let it = detector(Method::Iterative, Select::First)
             .detect_iterative(&gray)
             .unwrap();

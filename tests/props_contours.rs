@@ -22,13 +22,13 @@ fn binary(max: u32) -> impl Strategy<Value = GrayImage> {
 }
 
 /// A random `w × h` image with at most 30 % foreground, from the given side ranges.
-fn sparse(
-    w: std::ops::Range<u32>,
-    h: std::ops::Range<u32>,
-) -> impl Strategy<Value = GrayImage> {
+fn sparse(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Value = GrayImage> {
     (w, h, 0u32..=30).prop_flat_map(|(w, h, density)| {
         prop::collection::vec(0u32..100, (w * h) as usize).prop_map(move |px| {
-            let data = px.into_iter().map(|r| if r < density { 255 } else { 0 }).collect();
+            let data = px
+                .into_iter()
+                .map(|r| if r < density { 255 } else { 0 })
+                .collect();
             GrayImage::from_raw(w, h, data).unwrap()
         })
     })
@@ -127,6 +127,28 @@ proptest! {
         img in sparse(60..200, 1..9), lo in 1usize..6, span in 0usize..30,
     ) {
         check_filtered(&img, lo, lo + span)?;
+    }
+
+    /// The detector's path: the image written into the finder's own buffer, kept contours
+    /// visited as they are traced (and long ones never stored).
+    #[test]
+    fn written_and_visited_equals_filtered(img in binary(40), lo in 0usize..12, span in 0usize..60) {
+        let hi = lo + span;
+        let kept = find_contours_filtered(&img, lo, hi).unwrap();
+        let mut finder = ContourFinder::new();
+        let (w, h) = img.dimensions();
+        let buf = finder.padded_buffer(w, h).unwrap();
+        for (y, row) in img.as_raw().chunks_exact(w.max(1) as usize).enumerate() {
+            for (x, &v) in row.iter().enumerate() {
+                buf[(y + 1) * (w as usize + 2) + x + 1] = if v != 0 { 255 } else { 0 };
+            }
+        }
+        let mut seen: Vec<Vec<Point>> = Vec::new();
+        let n = finder.visit_written(lo, hi, |c| seen.push(c.to_vec())).unwrap();
+        prop_assert_eq!(n, kept.total_found());
+        seen.reverse();
+        let expected: Vec<Vec<Point>> = kept.iter().map(|c| c.to_vec()).collect();
+        prop_assert_eq!(seen, expected);
     }
 
     #[test]

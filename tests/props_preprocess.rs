@@ -15,6 +15,15 @@ fn nonempty(max_w: u32, max_h: u32) -> impl Strategy<Value = GrayImage> {
     image_strategy(max_w, max_h).prop_filter("non-empty", |g| g.width() > 0 && g.height() > 0)
 }
 
+/// A non-empty image with values in a random range `lo..=hi`.
+fn ranged(max_w: u32, max_h: u32) -> impl Strategy<Value = GrayImage> {
+    (1..=max_w, 1..=max_h, any::<u8>(), any::<u8>()).prop_flat_map(|(w, h, a, b)| {
+        let (lo, hi) = (a.min(b), a.max(b));
+        proptest::collection::vec(lo..=hi, (w * h) as usize)
+            .prop_map(move |px| GrayImage::from_raw(w, h, px).unwrap())
+    })
+}
+
 fn constant(w: u32, h: u32, c: u8) -> GrayImage {
     GrayImage::from_pixel(w, h, image::Luma([c]))
 }
@@ -152,6 +161,25 @@ proptest! {
         let (l2, b) = otsu(&g, &OtsuParams { inverse: true });
         prop_assert_eq!(l1, l2);
         prop_assert_eq!(invert(&a), b);
+    }
+
+    /// The in-place and consuming forms of the paper's methods give their definitions'
+    /// bytes: `255 − normalize(g)` and `blur(normalize(255 − clahe(g)))`, on images of any
+    /// value range (which decides the form the look-up table is applied in).
+    #[test]
+    fn in_place_methods_equal_their_definitions(
+        g in ranged(40, 30), clip in 0.0f64..8.0, tx in 1u32..6, ty in 1u32..6,
+    ) {
+        let norm = NormalizeParams { alpha: 0.0, beta: 255.0 };
+        let mut n = g.clone();
+        method_normalize_in_place(&mut n);
+        prop_assert_eq!(&n, &invert(&min_max_normalize(&g, &norm).unwrap()));
+        prop_assert_eq!(&n, &method_normalize(&g));
+        let params = MethodClaheParams { clahe: ClaheParams { clip_limit: clip, tiles_x: tx, tiles_y: ty } };
+        let c = clahe(&g, &params.clahe).unwrap();
+        let want = box_blur(&min_max_normalize(&invert(&c), &norm).unwrap(), &BlurParams::default()).unwrap();
+        prop_assert_eq!(&method_clahe_owned(g.clone(), &params).unwrap(), &want);
+        prop_assert_eq!(&method_clahe(&g, &params).unwrap(), &want);
     }
 
     /// No operation panics or changes the size, on any size (empty, 1×1, 1×N, N×1 included),

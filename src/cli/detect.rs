@@ -263,12 +263,21 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 let decoded = seamark::decode::decode_with(&bytes, &decode_params)
                     .map_err(|e| e.to_string())?;
                 let time = decoded.capture_time().map(|t| t.to_string());
-                (decoded.image, time, Some(bytes))
+                // The file's bytes are kept only for EXIF intrinsics (they are as large as a
+                // frame: no need to hold them through detection otherwise).
+                let bytes = matches!(intrinsics, Intrinsics::Exif).then_some(bytes);
+                (decoded.image, time, bytes)
             }
             Payload::Frame(luma) => (luma, None, None),
         };
-        let detection = detector.detect(&gray).map_err(|e| e.to_string())?;
         let (w, h) = (gray.width(), gray.height());
+        // The gray image is needed afterwards only for the annotated picture.
+        let (detection, gray) = if item.annotate {
+            (detector.detect(&gray), Some(gray))
+        } else {
+            (detector.detect_owned(gray), None)
+        };
+        let detection = detection.map_err(|e| e.to_string())?;
         let mut d = Detected::from_detection(w, h, method.name(), dictionary_name, &detection);
         d.capture_time = capture_time;
         let camera = match &intrinsics {
@@ -357,7 +366,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             }
         }
         Ok(ItemOutput {
-            canvas: item.annotate.then(|| gray_to_rgb(&gray)),
+            canvas: gray.as_ref().map(gray_to_rgb),
             detected: d,
         })
     });

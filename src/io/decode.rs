@@ -384,9 +384,11 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
     };
     let img = image::load_from_memory_with_format(bytes, f)
         .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?;
-    Ok(match read {
-        Read::Color => to_gray(&img),
-        Read::Grayscale => icv_gray(&img),
+    Ok(match (read, img) {
+        // Gray stays gray in both reads: the decoded buffer is the result (no frame-sized copy).
+        (_, image::DynamicImage::ImageLuma8(g)) => g,
+        (Read::Color, img) => to_gray(&img),
+        (Read::Grayscale, img) => icv_gray(&img),
     })
 }
 

@@ -1,8 +1,8 @@
 //! Adaptive mean threshold (`cv::adaptiveThreshold` with `ADAPTIVE_THRESH_MEAN_C`).
 
-use super::Border;
 use super::adaptive_fast::{self, AdaptiveScratch};
 use super::blur::{MAX_KERNEL_SIDE, box_filter_rows};
+use super::{Border, GrayView};
 use crate::Error;
 use image::GrayImage;
 
@@ -43,7 +43,13 @@ pub fn adaptive_threshold(
 ) -> Result<GrayImage, Error> {
     let w = image.width() as usize;
     let mut out = vec![0u8; w * image.height() as usize];
-    adaptive_threshold_into(image, params, &mut out, w, &mut AdaptiveScratch::default())?;
+    adaptive_threshold_into(
+        GrayView::of(image),
+        params,
+        &mut out,
+        w,
+        &mut AdaptiveScratch::default(),
+    )?;
     Ok(super::image_from_vec(image.width(), image.height(), out))
 }
 
@@ -51,7 +57,7 @@ pub fn adaptive_threshold(
 /// straight into a contour finder's padded label buffer), with reusable working memory.
 /// Errors as [`adaptive_threshold`], and `InvalidArgument` when `out` cannot hold the rows.
 pub(crate) fn adaptive_threshold_into(
-    image: &GrayImage,
+    image: GrayView<'_>,
     params: &AdaptiveThresholdParams,
     out: &mut [u8],
     stride: usize,
@@ -69,7 +75,7 @@ pub(crate) fn adaptive_threshold_into(
             "adaptive threshold constant C = {c} must be finite with |C| < 2^31"
         )));
     }
-    let (w, h) = (image.width() as usize, image.height() as usize);
+    let (w, h) = (image.width(), image.height());
     if w == 0 || h == 0 {
         return Ok(());
     }
@@ -83,12 +89,9 @@ pub(crate) fn adaptive_threshold_into(
     let idelta = if params.inverse { c.floor() } else { c.ceil() }.clamp(-512.0, 512.0) as i16;
     let kw = if w == 1 { 1 } else { b as usize };
     let kh = if h == 1 { 1 } else { b as usize };
-    let src = image.as_raw();
     let inverse = params.inverse;
     if adaptive_fast::adaptive_threshold_fast(
-        src,
-        w,
-        h,
+        image,
         (kw, kh),
         idelta,
         inverse,
@@ -98,7 +101,7 @@ pub(crate) fn adaptive_threshold_into(
     ) {
         return Ok(());
     }
-    let dense = adaptive_dense(image, kw, kh, idelta, inverse);
+    let dense = adaptive_dense(&image.to_image(), kw, kh, idelta, inverse);
     for (dst, row) in out.chunks_mut(stride).zip(dense.as_raw().chunks_exact(w)) {
         dst[..w].copy_from_slice(row);
     }
@@ -222,9 +225,7 @@ mod tests {
                         let want = adaptive_dense(&g, kw, kh, idelta, inverse);
                         let mut got = vec![0u8; (w * h) as usize];
                         if adaptive_fast::adaptive_threshold_fast(
-                            g.as_raw(),
-                            w as usize,
-                            h as usize,
+                            GrayView::of(&g),
                             (kw, kh),
                             idelta,
                             inverse,
@@ -284,8 +285,14 @@ mod tests {
                 let (w, h) = (w as usize, h as usize);
                 let stride = w + 2;
                 let mut out = vec![77u8; stride * (h + 2)];
-                adaptive_threshold_into(&g, &p, &mut out[stride + 1..], stride, &mut scratch)
-                    .unwrap();
+                adaptive_threshold_into(
+                    GrayView::of(&g),
+                    &p,
+                    &mut out[stride + 1..],
+                    stride,
+                    &mut scratch,
+                )
+                .unwrap();
                 for y in 0..h + 2 {
                     for x in 0..stride {
                         let v = out[y * stride + x];
@@ -297,7 +304,10 @@ mod tests {
                     }
                 }
                 let short = &mut out[..(h - 1) * stride + w - 1];
-                assert!(adaptive_threshold_into(&g, &p, short, stride, &mut scratch).is_err());
+                assert!(
+                    adaptive_threshold_into(GrayView::of(&g), &p, short, stride, &mut scratch)
+                        .is_err()
+                );
             }
         }
     }

@@ -27,6 +27,7 @@
 //!   constant chunk is computed densely without classifying anything else, so busy images pay
 //!   almost nothing for the test.
 
+use super::GrayView;
 use super::blur::{Scale, scale_for_area};
 
 /// Chunk width of the constant-window test.
@@ -253,10 +254,10 @@ impl<'a> Classes<'a> {
     }
 
     /// Classifies row `r` if needed; whether it has a constant chunk.
-    fn classify(&mut self, src: &[u8], w: usize, r: usize) -> bool {
+    fn classify(&mut self, src: GrayView<'_>, r: usize) -> bool {
         if self.state[r] == 0 {
             let codes = &mut self.codes[r * self.nch..(r + 1) * self.nch];
-            let row = &src[r * w..(r + 1) * w];
+            let row = src.row(r);
             let mut chunks = row.chunks_exact(CHUNK);
             let mut any = false;
             for (code, ch) in codes.iter_mut().zip(&mut chunks) {
@@ -299,15 +300,13 @@ pub(super) fn is_supported(w: usize, h: usize, kw: usize, kh: usize) -> bool {
     w > 0 && h > 0 && kw % 2 == 1 && kh % 2 == 1 && kh <= 257 && MeanRule::new(kw * kh, w).is_some()
 }
 
-/// Writes the adaptive-threshold bytes of `src` (`w × h`, row-major) for a `kw × kh` window (odd
+/// Writes the adaptive-threshold bytes of `src` (`w × h`) for a `kw × kh` window (odd
 /// sides, `kh ≤ 257`, BORDER_REPLICATE, the comparison of the module docs with `idelta`) into
 /// `out`, row `y` at `out[y·stride ..][..w]`; `false` (nothing written) when
 /// [`is_supported`] does not hold or `out` is too short.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn adaptive_threshold_fast(
-    src: &[u8],
-    w: usize,
-    h: usize,
+    src: GrayView<'_>,
     (kw, kh): (usize, usize),
     idelta: i16,
     inverse: bool,
@@ -315,11 +314,8 @@ pub(super) fn adaptive_threshold_fast(
     stride: usize,
     scratch: &mut AdaptiveScratch,
 ) -> bool {
-    if !is_supported(w, h, kw, kh)
-        || src.len() != w * h
-        || stride < w
-        || out.len() < (h - 1) * stride + w
-    {
+    let (w, h) = (src.width(), src.height());
+    if !is_supported(w, h, kw, kh) || stride < w || out.len() < (h - 1) * stride + w {
         return false;
     }
     let area = kw * kh;
@@ -363,7 +359,7 @@ pub(super) fn adaptive_threshold_fast(
         let col = &mut levels[0][rx..rx + w];
         for k in 0..kh {
             let r = (k as i64 - ry as i64).clamp(0, h as i64 - 1) as usize;
-            for (c, &p) in col.iter_mut().zip(&src[r * w..(r + 1) * w]) {
+            for (c, &p) in col.iter_mut().zip(src.row(r)) {
                 *c += u16::from(p);
             }
         }
@@ -386,12 +382,12 @@ pub(super) fn adaptive_threshold_fast(
         segments.clear();
         // A probed row without a constant chunk makes every window of these rows busy.
         let probe = (ea + eb) / 2;
-        if classes.classify(src, w, probe) {
+        if classes.classify(src, probe) {
             // Per chunk: the value common to all source rows of the windows, then to the chunks
             // the windows reach on either side.
             vcode.copy_from_slice(classes.row(probe));
             for r in ea..=eb {
-                classes.classify(src, w, r);
+                classes.classify(src, r);
                 for (v, &c) in vcode.iter_mut().zip(classes.row(r)) {
                     *v = if *v == c { c } else { MIXED };
                 }
@@ -407,13 +403,13 @@ pub(super) fn adaptive_threshold_fast(
                 let add = (y + ry).min(h - 1);
                 let sub = (y - 1).saturating_sub(ry);
                 if add != sub {
-                    let (ra, rs) = (&src[add * w..(add + 1) * w], &src[sub * w..(sub + 1) * w]);
+                    let (ra, rs) = (src.row(add), src.row(sub));
                     update_columns(ra, rs, &mut levels[0][rx..rx + w]);
                     pad(&mut levels[0], rx, w);
                 }
             }
             let line = &mut out[y * stride..][..w];
-            let srow = &src[y * w..(y + 1) * w];
+            let srow = src.row(y);
             for &(x0, x1, fill) in segments.iter() {
                 match fill {
                     Some(v) => line[x0..x1].fill(v),

@@ -8,7 +8,7 @@
 //! Each pipeline equals the same chain of OpenCV calls byte for byte (the parity tests compare
 //! them with OpenCV's `createCLAHE`, `bitwise_not`, `normalize`, `threshold` and `blur`).
 
-use super::normalize::{apply_monotone_lut, min_max, normalize_lut};
+use super::normalize::{apply_monotone_lut, apply_monotone_lut_in_place, min_max, normalize_lut};
 use super::{BlurParams, ClaheParams, box_blur, clahe, threshold::threshold_at};
 use crate::Error;
 use image::GrayImage;
@@ -34,29 +34,56 @@ impl Default for MethodClaheParams {
 
 /// `blur(normalize(255 − clahe(src), 0, 255, NORM_MINMAX), 3×3)`. The inversion and the
 /// normalisation are applied as one look-up table (the inverted image's extremes are
-/// `255 − max` and `255 − min`), which gives the same bytes in one pass.
+/// `255 − max` and `255 − min`), which gives the same bytes in one pass, in place on the CLAHE
+/// image.
 pub fn method_clahe(image: &GrayImage, params: &MethodClaheParams) -> Result<GrayImage, Error> {
     let c = clahe(image, &params.clahe)?;
+    invert_normalize_blur(c)
+}
+
+/// [`method_clahe`] on an image the caller no longer needs: it is dropped as soon as CLAHE has
+/// read it, so no more than two frame buffers are alive at a time.
+pub fn method_clahe_owned(
+    image: GrayImage,
+    params: &MethodClaheParams,
+) -> Result<GrayImage, Error> {
+    let c = clahe(&image, &params.clahe)?;
+    drop(image);
+    invert_normalize_blur(c)
+}
+
+/// The part of the CLAHE method after CLAHE.
+fn invert_normalize_blur(mut c: GrayImage) -> Result<GrayImage, Error> {
     let (smin, smax) = min_max(c.as_raw());
     let n = normalize_lut(255 - smax, 255 - smin, 0.0, 255.0);
     let mut lut = [0u8; 256];
     for (v, l) in lut.iter_mut().enumerate() {
         *l = n[255 - v];
     }
-    box_blur(
-        &apply_monotone_lut(&c, &lut, smin, smax),
-        &BlurParams::default(),
-    )
+    apply_monotone_lut_in_place(&mut c, &lut, smin, smax);
+    box_blur(&c, &BlurParams::default())
 }
 
 /// `255 − normalize(src, 0, 255, NORM_MINMAX)`, as one look-up table.
 pub fn method_normalize(image: &GrayImage) -> GrayImage {
+    let (smin, smax, lut) = normalize_invert_lut(image);
+    apply_monotone_lut(image, &lut, smin, smax)
+}
+
+/// [`method_normalize`] in place.
+pub fn method_normalize_in_place(image: &mut GrayImage) {
+    let (smin, smax, lut) = normalize_invert_lut(image);
+    apply_monotone_lut_in_place(image, &lut, smin, smax);
+}
+
+/// The image's extremes and the table of `255 − normalize(v)`.
+fn normalize_invert_lut(image: &GrayImage) -> (u8, u8, [u8; 256]) {
     let (smin, smax) = min_max(image.as_raw());
     let mut lut = normalize_lut(smin, smax, 0.0, 255.0);
     for l in lut.iter_mut() {
         *l = 255 - *l;
     }
-    apply_monotone_lut(image, &lut, smin, smax)
+    (smin, smax, lut)
 }
 
 /// Parameters of [`iterative_threshold`] (the paper's sweep by default).

@@ -40,13 +40,81 @@ pub use invert::invert;
 pub(crate) use methods::inverse_threshold_blur_into;
 pub use methods::{
     IterativeThreshold, IterativeThresholdParams, MethodClaheParams, inverse_threshold_blur,
-    iterative_threshold, method_clahe, method_normalize,
+    iterative_threshold, method_clahe, method_clahe_owned, method_normalize,
+    method_normalize_in_place,
 };
 pub use normalize::{NormalizeParams, min_max_normalize};
 pub use otsu::{OtsuParams, otsu, otsu_level};
 pub use threshold::{ThresholdParams, threshold};
 
 use image::GrayImage;
+
+/// A rectangle of a gray image without a copy: `height` rows of `width` bytes, row `y` at
+/// `data[y·stride ..]` (the detector searches a window of the frame in place).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GrayView<'a> {
+    data: &'a [u8],
+    width: usize,
+    height: usize,
+    stride: usize,
+}
+
+impl<'a> GrayView<'a> {
+    /// The whole image.
+    pub(crate) fn of(image: &'a GrayImage) -> Self {
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        GrayView {
+            data: image.as_raw(),
+            width: w,
+            height: h,
+            stride: w,
+        }
+    }
+
+    /// The `w × h` rectangle at `(x, y)` of `image`; `None` unless it lies inside.
+    pub(crate) fn window(image: &'a GrayImage, x: u32, y: u32, w: u32, h: u32) -> Option<Self> {
+        let (iw, ih) = image.dimensions();
+        if x.checked_add(w)? > iw || y.checked_add(h)? > ih {
+            return None;
+        }
+        let stride = iw as usize;
+        let start = y as usize * stride + x as usize;
+        let data = if w == 0 || h == 0 {
+            &image.as_raw()[..0]
+        } else {
+            &image.as_raw()[start..start + (h as usize - 1) * stride + w as usize]
+        };
+        Some(GrayView {
+            data,
+            width: w as usize,
+            height: h as usize,
+            stride,
+        })
+    }
+
+    pub(crate) fn width(&self) -> usize {
+        self.width
+    }
+
+    pub(crate) fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Row `y` (`y < height`).
+    #[inline]
+    pub(crate) fn row(&self, y: usize) -> &'a [u8] {
+        &self.data[y * self.stride..y * self.stride + self.width]
+    }
+
+    /// A copy as an image of its own.
+    pub(crate) fn to_image(self) -> GrayImage {
+        let mut px = Vec::with_capacity(self.width * self.height);
+        for y in 0..self.height {
+            px.extend_from_slice(self.row(y));
+        }
+        image_from_vec(self.width as u32, self.height as u32, px)
+    }
+}
 
 /// Wraps row-major pixels into an image. The callers always pass `width * height` bytes; should
 /// that ever not hold, a black image of the right size is returned rather than panicking.

@@ -160,6 +160,29 @@ pub(crate) fn apply_monotone_lut(
     super::apply_lut(image, lut)
 }
 
+/// [`apply_monotone_lut`] on pixels in place (the same bytes, no second frame buffer).
+pub(crate) fn apply_monotone_lut_in_place(pixels: &mut [u8], lut: &[u8; 256], smin: u8, smax: u8) {
+    if let Some(f) = affine_form(lut, smin, smax) {
+        for v in pixels.iter_mut() {
+            *v = f.apply(u16::from(v.wrapping_sub(smin)));
+        }
+        return;
+    }
+    let mut complement = *lut;
+    for c in complement.iter_mut() {
+        *c = 255 - *c;
+    }
+    if let Some(f) = affine_form(&complement, smin, smax) {
+        for v in pixels.iter_mut() {
+            *v = 255 - f.apply(u16::from(v.wrapping_sub(smin)));
+        }
+        return;
+    }
+    for v in pixels.iter_mut() {
+        *v = lut[usize::from(*v)];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
