@@ -51,6 +51,37 @@ fn bench(c: &mut Criterion) {
                 black_box(set.len())
             })
         });
+        // The detector's path: the image written into the finder's buffer, each kept contour
+        // tested as soon as it is traced (no stored list).
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut approx_v: Vec<Point> = Vec::new();
+        group.bench_with_input(
+            BenchmarkId::new("finder_visit_quads", name),
+            &img,
+            |b, img| {
+                b.iter(|| {
+                    let buf = finder.padded_buffer(w as u32, h as u32).unwrap();
+                    for (y, row) in img.as_raw().chunks_exact(w).enumerate() {
+                        buf[(y + 1) * (w + 2) + 1..][..w].copy_from_slice(row);
+                    }
+                    let mut quads = 0usize;
+                    finder
+                        .visit_written(min_len, max_len, |contour| {
+                            approx_poly_dp_into(
+                                contour,
+                                0.03 * contour.len() as f64,
+                                true,
+                                &mut approx_v,
+                            )
+                            .unwrap();
+                            quads +=
+                                usize::from(approx_v.len() == 4 && is_contour_convex(&approx_v));
+                        })
+                        .unwrap();
+                    black_box(quads)
+                })
+            },
+        );
         // Contours in the perimeter range → approxPolyDP(0.03·len) → convex quads: the part of
         // `_findMarkerContours` after findContours.
         finder.find(&img, min_len, max_len, &mut set).unwrap();
