@@ -35,6 +35,11 @@ pub fn decode(bytes: &[u8]) -> Result<GrayImage, Error> {
     let gamma = file_gamma(bytes);
     let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
         .map_err(|e| Error::Decode(format!("PNG: {e}")))?;
+    // An 8-bit gray file is the result itself (no frame-sized copy).
+    let img = match img {
+        DynamicImage::ImageLuma8(g) => return Ok(g),
+        other => other,
+    };
     let (w, h) = (img.width(), img.height());
     let tables = gamma.filter(|&g| significant(g)).map(GammaTables::new);
     Ok(match &img {
