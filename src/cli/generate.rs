@@ -263,20 +263,40 @@ enum Format {
 }
 
 fn format_of(path: &Path) -> Result<Format, CliError> {
+    by_extension(
+        path,
+        &[
+            ("png", Format::Png),
+            ("pgm", Format::Pgm),
+            ("svg", Format::Svg),
+        ],
+    )
+}
+
+/// The choice of `choices` named by `path`'s extension (case-insensitive), or an error that
+/// lists the extensions.
+fn by_extension<T: Copy>(path: &Path, choices: &[(&str, T)]) -> Result<T, CliError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") => Ok(Format::Png),
-        Some("pgm") => Ok(Format::Pgm),
-        Some("svg") => Ok(Format::Svg),
-        _ => Err(format!(
-            "{}: the output's extension chooses the format: .png, .pgm or .svg",
-            path.display()
-        )
-        .into()),
-    }
+    choices
+        .iter()
+        .find(|(e, _)| Some(*e) == ext.as_deref())
+        .map(|&(_, t)| t)
+        .ok_or_else(|| {
+            // ".a, .b or .c"
+            let names: Vec<String> = choices.iter().map(|(e, _)| format!(".{e}")).collect();
+            let list = match names.split_last() {
+                Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                _ => names.join(""),
+            };
+            format!(
+                "{}: the output's extension chooses the format: {list}",
+                path.display()
+            )
+            .into()
+        })
 }
 
 fn marker(a: MarkerArgs) -> Result<ExitCode, CliError> {
@@ -319,22 +339,7 @@ fn marker(a: MarkerArgs) -> Result<ExitCode, CliError> {
 }
 
 fn enclosure_files(a: EnclosureArgs) -> Result<ExitCode, CliError> {
-    let ext = a
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let three_mf = match ext.as_deref() {
-        Some("stl") => false,
-        Some("3mf") => true,
-        _ => {
-            return Err(format!(
-                "{}: the extension chooses the format: .stl or .3mf",
-                a.out.display()
-            )
-            .into());
-        }
-    };
+    let three_mf = by_extension(&a.out, &[("stl", false), ("3mf", true)])?;
     if a.ascii && three_mf {
         return Err("--ascii is for STL; a 3MF is XML already".into());
     }
@@ -445,22 +450,7 @@ fn threemf_bytes(model: &str) -> Result<Vec<u8>, CliError> {
 }
 
 fn sheet_files(a: SheetArgs) -> Result<ExitCode, CliError> {
-    let ext = a
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let pdf = match ext.as_deref() {
-        Some("pdf") => true,
-        Some("svg") => false,
-        _ => {
-            return Err(format!(
-                "{}: a sheet is written as .pdf or .svg (the extension chooses)",
-                a.out.display()
-            )
-            .into());
-        }
-    };
+    let pdf = by_extension(&a.out, &[("pdf", true), ("svg", false)])?;
     let dict = PredefinedDictionary::from_name(&a.dict)?.get();
     let spec = SheetSpec {
         ids: parse_ids(&a.ids)?,
