@@ -348,22 +348,10 @@ pub fn board_svg(
             mm(y0),
             side = mm(board.marker_length * unit_mm)
         );
-        for r in 0..t {
-            let row = &tiny[r * t..(r + 1) * t];
-            let mut c = 0;
-            while c < t {
-                if row[c] == 0 {
-                    c += 1;
-                    continue;
-                }
-                let start = c;
-                while c < t && row[c] != 0 {
-                    c += 1;
-                }
-                let (xa, xb) = (edge(x0, start), edge(x0, c));
-                let (ya, yb) = (edge(y0, r), edge(y0, r + 1));
-                let _ = write!(svg, "M{xa} {ya}H{xb}V{yb}H{xa}z");
-            }
+        for (r, start, end) in super::marker::cell_runs(&tiny, t, |v| v != 0) {
+            let (xa, xb) = (edge(x0, start), edge(x0, end));
+            let (ya, yb) = (edge(y0, r), edge(y0, r + 1));
+            let _ = write!(svg, "M{xa} {ya}H{xb}V{yb}H{xa}z");
         }
         svg.push_str("\"/></g>\n");
     }

@@ -140,23 +140,41 @@ pub fn marker_svg(
         dict.name()
     );
     // One subpath per horizontal run of white cells: fewer commands, the same union.
-    for r in 0..t {
-        let row = &tiny[r * t..(r + 1) * t];
-        let mut c = 0;
-        while c < t {
-            if row[c] == 0 {
-                c += 1;
-                continue;
-            }
-            let start = c;
-            while c < t && row[c] != 0 {
-                c += 1;
-            }
-            let _ = write!(svg, "M{start} {r}h{}v1h-{}z", c - start, c - start);
-        }
+    for (r, start, end) in cell_runs(&tiny, t, |v| v != 0) {
+        let _ = write!(svg, "M{start} {r}h{}v1h-{}z", end - start, end - start);
     }
     svg.push_str("\"/>\n</svg>\n");
     Ok(svg)
+}
+
+/// The horizontal runs of cells for which `on` holds in a `t × t` cell grid (row-major), as
+/// `(row, start, end)` with `end` exclusive, row by row, left to right: how the vector writers
+/// draw a marker's cells of one colour with one rectangle per run.
+pub(crate) fn cell_runs<'a, F: Fn(u8) -> bool + 'a>(
+    cells: &'a [u8],
+    t: usize,
+    on: F,
+) -> impl Iterator<Item = (usize, usize, usize)> + 'a {
+    cells
+        .chunks_exact(t.max(1))
+        .take(t)
+        .enumerate()
+        .flat_map(move |(r, row)| {
+            let mut runs = Vec::new();
+            let mut c = 0;
+            while c < row.len() {
+                if !on(row[c]) {
+                    c += 1;
+                    continue;
+                }
+                let start = c;
+                while c < row.len() && on(row[c]) {
+                    c += 1;
+                }
+                runs.push((r, start, c));
+            }
+            runs
+        })
 }
 
 #[cfg(test)]

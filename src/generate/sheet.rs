@@ -203,23 +203,11 @@ pub fn sheet(dict: &Dictionary, spec: &SheetSpec) -> Result<Sheet, Error> {
             ink.push([mx, my, spec.marker_mm, spec.marker_mm]);
         }
         let mut paper_runs = Vec::new();
-        for row in 0..t {
-            let line = &tiny[row * t..(row + 1) * t];
-            let mut col = 0;
-            while col < t {
-                // Runs of paper colour inside the inked square.
-                if ink_on(line[col]) {
-                    col += 1;
-                    continue;
-                }
-                let start = col;
-                while col < t && !ink_on(line[col]) {
-                    col += 1;
-                }
-                let (xa, xb) = (edge(mx, start), edge(mx, col));
-                let (ya, yb) = (edge(my, row), edge(my, row + 1));
-                paper_runs.push([xa, ya, xb - xa, yb - ya]);
-            }
+        // Runs of paper colour inside the inked square.
+        for (row, start, end) in super::marker::cell_runs(tiny, t, move |v| !ink_on(v)) {
+            let (xa, xb) = (edge(mx, start), edge(mx, end));
+            let (ya, yb) = (edge(my, row), edge(my, row + 1));
+            paper_runs.push([xa, ya, xb - xa, yb - ya]);
         }
         shapes.push(Shape::Fill {
             rects: ink,
