@@ -191,13 +191,7 @@ fn the_plate_rendered_by_the_simulator_in_water_at_an_angle_decodes_as_its_id() 
         Water, render_radiance,
     };
     let dict = PredefinedDictionary::Dict4x4_50.get();
-    let gray = |img: &image::RgbImage| {
-        image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
-            let p = img.get_pixel(x, y);
-            let v = (4899 * p[0] as u32 + 9617 * p[1] as u32 + 1868 * p[2] as u32 + 8192) >> 14;
-            image::Luma([v as u8])
-        })
-    };
+    let gray = common::gray_of_rgb;
     // Id 0 has an island (bridged); id 17 none. Emulated suites (SEAMARK_TEST_STRIDE) take every
     // N-th view.
     let views: Vec<(EnclosureShape, usize, f64)> = SHAPES

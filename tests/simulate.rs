@@ -2,6 +2,8 @@
 //! follows the rendered geometry under any pose, sets are deterministic per seed, and the camera
 //! file reads back.
 
+mod common;
+
 use image::{GrayImage, RgbImage};
 use proptest::prelude::*;
 use seamark::pose::{Camera, Distortion, Pose, parse_camera_file};
@@ -13,16 +15,6 @@ use seamark::simulate::{
     Simulation, SimulationOptions, Spotlight, Structure, Water, camera_file_yaml, render_radiance,
 };
 use seamark::{Detector, DetectorParameters, PredefinedDictionary};
-
-/// OpenCV's BGR2GRAY weights (the detector's own conversion lives in `decode`; this keeps the
-/// test independent of it).
-fn gray(img: &RgbImage) -> GrayImage {
-    GrayImage::from_fn(img.width(), img.height(), |x, y| {
-        let p = img.get_pixel(x, y);
-        let v = (4899 * p[0] as u32 + 9617 * p[1] as u32 + 1868 * p[2] as u32 + 8192) >> 14;
-        image::Luma([v as u8])
-    })
-}
 
 /// A marker facing the camera squarely at `distance`, rotated in-plane by `roll`.
 fn face_on(distance: f64, roll: f64) -> Pose {
@@ -134,7 +126,7 @@ fn face_on_flat_marker_decodes_at_the_truth_corners() {
             corner_refinement_method: seamark::CornerRefineMethod::Subpix,
             ..Default::default()
         };
-        let img = gray(&render(&scene));
+        let img = common::gray_of_rgb(&render(&scene));
         let err = detect_and_compare(&scene, &img, id, params);
         assert!(err < 0.5, "id {id} roll {roll}: corner error {err} px");
     }
@@ -149,7 +141,7 @@ fn face_on_3d_marker_decodes_as_an_inverted_marker() {
         });
         let scene = clear_scene(camera(), marker(11, 0.1, kind, face_on(0.6, 0.3)), true);
         // A 3D marker is white on dark: OpenCV's normal detection does not see it …
-        let img = gray(&render(&scene));
+        let img = common::gray_of_rgb(&render(&scene));
         let dict = PredefinedDictionary::Dict4x4_50.get();
         let normal = Detector::new(dict, DetectorParameters::default()).unwrap();
         assert!(normal.detect(&img).unwrap().markers.is_empty(), "{shape:?}");
@@ -176,7 +168,7 @@ fn oblique_3d_marker_shows_parallax_and_shadow() {
     let pose = Pose::from_rotation_tvec(r, [0.0, 0.0, 0.7]);
     let kind = MarkerKind::Binary3d(Enclosure::default());
     let scene = clear_scene(camera(), marker(11, 0.1, kind, pose), true);
-    let img = gray(&render(&scene));
+    let img = common::gray_of_rgb(&render(&scene));
     let m = &scene.markers[0];
     // The plate's corner region (border: material) is bright, the enclosure's inside dark.
     let border = scene

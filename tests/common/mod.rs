@@ -247,3 +247,13 @@ impl OracleCamera {
             .with_image_size(self.width, self.height)
     }
 }
+
+/// `cvtColor(COLOR_BGR2GRAY)` of an RGB image with OpenCV's weights, written out here so that
+/// the simulator's tests do not depend on the detector's own conversion (in `decode`).
+pub fn gray_of_rgb(img: &image::RgbImage) -> image::GrayImage {
+    image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
+        let p = img.get_pixel(x, y);
+        let v = (4899 * p[0] as u32 + 9617 * p[1] as u32 + 1868 * p[2] as u32 + 8192) >> 14;
+        image::Luma([v as u8])
+    })
+}
