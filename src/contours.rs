@@ -270,16 +270,26 @@ impl ContourFinder {
         out: &mut Contours,
     ) -> Result<(), Error> {
         out.clear();
-        let (pw, ph) = self.written.take().ok_or_else(|| {
-            Error::InvalidArgument("find_written: no image was written (padded_buffer)".into())
-        })?;
-        if pw <= 2 || ph <= 2 {
+        let Some((pw, ph)) = self.take_written("find_written")? else {
             return Ok(());
-        }
-        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        };
         let tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
         trace_filtered(tracer, min_len, max_len, out);
         Ok(())
+    }
+
+    /// The padded size of the image written through [`padded_buffer`](Self::padded_buffer),
+    /// its frame cleared, ready to trace; `None` for an empty image. Errors: `InvalidArgument`
+    /// (naming `caller`) if no buffer was handed out since the last trace.
+    fn take_written(&mut self, caller: &str) -> Result<Option<(usize, usize)>, Error> {
+        let (pw, ph) = self.written.take().ok_or_else(|| {
+            Error::InvalidArgument(format!("{caller}: no image was written (padded_buffer)"))
+        })?;
+        if pw <= 2 || ph <= 2 {
+            return Ok(None);
+        }
+        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        Ok(Some((pw, ph)))
     }
 
     /// [`find_written`](Self::find_written) handing each kept contour to `visit` as soon as it
@@ -293,13 +303,9 @@ impl ContourFinder {
         max_len: usize,
         mut visit: F,
     ) -> Result<usize, Error> {
-        let (pw, ph) = self.written.take().ok_or_else(|| {
-            Error::InvalidArgument("visit_written: no image was written (padded_buffer)".into())
-        })?;
-        if pw <= 2 || ph <= 2 {
+        let Some((pw, ph)) = self.take_written("visit_written")? else {
             return Ok(0);
-        }
-        clear_frame(&mut self.labels[..pw * ph], pw, ph);
+        };
         let mut scratch = std::mem::take(&mut self.scratch);
         scratch.clear();
         let mut count = 0usize;
@@ -427,7 +433,6 @@ impl<'a> Tracer<'a> {
         max_len: usize,
         mut done: F,
     ) {
-        let cap = max_len;
         let pw = self.pw;
         // The last interior column; the scan, like OpenCV's, never starts anything at x = pw − 1.
         let last = pw - 2;
@@ -459,7 +464,7 @@ impl<'a> Tracer<'a> {
                                 x as i32 - 1,
                                 y as i32 - 1,
                                 false,
-                                cap,
+                                max_len,
                                 points,
                             );
                             done(points, start, len);
@@ -467,8 +472,14 @@ impl<'a> Tracer<'a> {
                     } else if self.labels[row0 + x - 1] != RIGHT {
                         // The first background pixel after a run.
                         let start = points.len();
-                        let len =
-                            self.trace(row0 + x - 1, x as i32 - 2, y as i32 - 1, true, cap, points);
+                        let len = self.trace(
+                            row0 + x - 1,
+                            x as i32 - 2,
+                            y as i32 - 1,
+                            true,
+                            max_len,
+                            points,
+                        );
                         done(points, start, len);
                     }
                 }
@@ -478,9 +489,8 @@ impl<'a> Tracer<'a> {
 
     /// Follows the border that starts at label index `i0` (image point `x0, y0`), marking it,
     /// and appends its points to `out` (OpenCV's `icvFetchContourEx`, CHAIN_APPROX_NONE).
-    #[inline]
-    ///
     /// Returns the contour's length; only its first `cap` points are appended.
+    #[inline]
     fn trace(
         &mut self,
         i0: usize,
