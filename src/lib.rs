@@ -59,4 +59,4 @@ pub use error::Error;
 pub use geometry::{Point, Point2f};
 pub use io::{annotate, decode, filestorage, y4m};
 pub use method::{Method, Select};
-pub use params::{CornerRefineMethod, DetectorParameters};
+pub use params::{CornerRefineMethod, DetectorParameters, ParamValue};

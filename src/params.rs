@@ -223,6 +223,55 @@ fn parse_bool(name: &str, v: &str) -> Result<bool, Error> {
     }
 }
 
+/// A parameter's value with its C++ type ([`DetectorParameters::get_value`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamValue {
+    /// `int` fields and `cornerRefinementMethod` (OpenCV's enum value).
+    Int(i32),
+    /// `double` and `float` fields.
+    Float(f64),
+    /// `bool` fields.
+    Bool(bool),
+}
+
+impl ParamValue {
+    fn to_i32(self, name: &str) -> Result<i32, Error> {
+        match self {
+            ParamValue::Int(v) => Ok(v),
+            ParamValue::Bool(b) => Ok(i32::from(b)),
+            ParamValue::Float(f) => Err(Error::InvalidArgument(format!(
+                "{name}: expected an integer, got {f}"
+            ))),
+        }
+    }
+
+    fn to_f64(self, name: &str) -> Result<f64, Error> {
+        let f = match self {
+            ParamValue::Int(v) => f64::from(v),
+            ParamValue::Bool(b) => f64::from(u8::from(b)),
+            ParamValue::Float(f) => f,
+        };
+        if f.is_finite() {
+            Ok(f)
+        } else {
+            Err(Error::InvalidArgument(format!(
+                "{name}: expected a finite number, got {f}"
+            )))
+        }
+    }
+
+    fn to_bool(self, name: &str) -> Result<bool, Error> {
+        match self {
+            ParamValue::Bool(b) => Ok(b),
+            ParamValue::Int(0) => Ok(false),
+            ParamValue::Int(1) => Ok(true),
+            other => Err(Error::InvalidArgument(format!(
+                "{name}: expected true/false or 1/0, got {other:?}"
+            ))),
+        }
+    }
+}
+
 macro_rules! fields {
     ($($opencv:literal => $field:ident : $kind:ident),* $(,)?) => {
         impl DetectorParameters {
@@ -235,6 +284,31 @@ macro_rules! fields {
             pub fn set(&mut self, name: &str, value: &str) -> Result<(), Error> {
                 match name.trim() {
                     $($opencv => { self.$field = fields!(@parse $kind, $opencv, value); Ok(()) })*
+                    other => Err(Error::InvalidArgument(format!(
+                        "unknown DetectorParameters field `{other}`; fields: {}",
+                        Self::FIELDS.join(", ")
+                    ))),
+                }
+            }
+
+            /// The field's current value with its C++ type, for bindings that expose OpenCV's
+            /// typed attributes (`cornerRefinementMethod` is OpenCV's integer; `float` fields
+            /// widen exactly to `f64`).
+            pub fn get_value(&self, name: &str) -> Option<ParamValue> {
+                match name {
+                    $($opencv => Some(fields!(@value $kind, self.$field)),)*
+                    _ => None,
+                }
+            }
+
+            /// Sets a field by OpenCV's name from a typed value, converting as OpenCV's Python
+            /// binding does: an integer or a boolean where a number is expected, a boolean or 0/1
+            /// where a boolean is; a number with a fraction where an integer is expected is an
+            /// error; `float` fields round to `f32`. Ranges are checked by
+            /// [`DetectorParameters::validate`].
+            pub fn set_value(&mut self, name: &str, value: ParamValue) -> Result<(), Error> {
+                match name {
+                    $($opencv => { self.$field = fields!(@from $kind, $opencv, value); Ok(()) })*
                     other => Err(Error::InvalidArgument(format!(
                         "unknown DetectorParameters field `{other}`; fields: {}",
                         Self::FIELDS.join(", ")
@@ -256,6 +330,18 @@ macro_rules! fields {
     (@parse f32, $n:literal, $v:ident) => { parse_f64($n, $v)? as f32 };
     (@parse bool, $n:literal, $v:ident) => { parse_bool($n, $v)? };
     (@parse refine, $n:literal, $v:ident) => { CornerRefineMethod::parse($v)? };
+    (@value i32, $e:expr) => { ParamValue::Int($e) };
+    (@value f64, $e:expr) => { ParamValue::Float($e) };
+    (@value f32, $e:expr) => { ParamValue::Float(f64::from($e)) };
+    (@value bool, $e:expr) => { ParamValue::Bool($e) };
+    (@value refine, $e:expr) => { ParamValue::Int($e.opencv_value()) };
+    (@from i32, $n:literal, $v:ident) => { $v.to_i32($n)? };
+    (@from f64, $n:literal, $v:ident) => { $v.to_f64($n)? };
+    (@from f32, $n:literal, $v:ident) => { $v.to_f64($n)? as f32 };
+    (@from bool, $n:literal, $v:ident) => { $v.to_bool($n)? };
+    (@from refine, $n:literal, $v:ident) => {
+        CornerRefineMethod::from_opencv_value(i64::from($v.to_i32($n)?))?
+    };
     (@show refine, $e:expr) => { $e.opencv_value().to_string() };
     (@show bool, $e:expr) => { ($e as i32).to_string() };
     (@show $k:ident, $e:expr) => { $e.to_string() };
@@ -427,6 +513,60 @@ mod tests {
             assert_eq!(p, d, "{name}");
         }
         assert_eq!(DetectorParameters::FIELDS.len(), 35);
+    }
+
+    #[test]
+    fn typed_values_round_trip_and_convert_as_opencv_python() {
+        let d = DetectorParameters::default();
+        for name in DetectorParameters::FIELDS {
+            let v = d.get_value(name).unwrap();
+            let mut p = DetectorParameters::default();
+            p.set_value(name, v).unwrap();
+            assert_eq!(p, d, "{name}");
+        }
+        // float fields widen exactly: minGroupDistance is the f32 nearest 0.21.
+        assert_eq!(
+            d.get_value("minGroupDistance"),
+            Some(ParamValue::Float(f64::from(0.21f32)))
+        );
+        assert_eq!(
+            d.get_value("detectInvertedMarker"),
+            Some(ParamValue::Bool(false))
+        );
+        assert_eq!(
+            d.get_value("cornerRefinementMethod"),
+            Some(ParamValue::Int(0))
+        );
+        let mut p = DetectorParameters::default();
+        p.set_value("adaptiveThreshConstant", ParamValue::Int(9))
+            .unwrap();
+        assert_eq!(p.adaptive_thresh_constant, 9.0);
+        p.set_value("detectInvertedMarker", ParamValue::Int(1))
+            .unwrap();
+        assert!(p.detect_inverted_marker);
+        p.set_value("cornerRefinementMethod", ParamValue::Int(2))
+            .unwrap();
+        assert_eq!(p.corner_refinement_method, CornerRefineMethod::Contour);
+        p.set_value("minGroupDistance", ParamValue::Float(0.1))
+            .unwrap();
+        assert_eq!(p.min_group_distance, 0.1f32);
+        assert!(
+            p.set_value("markerBorderBits", ParamValue::Float(1.5))
+                .is_err()
+        );
+        assert!(
+            p.set_value("detectInvertedMarker", ParamValue::Int(2))
+                .is_err()
+        );
+        assert!(
+            p.set_value("cornerRefinementMethod", ParamValue::Int(3))
+                .is_err()
+        );
+        assert!(
+            p.set_value("minOtsuStdDev", ParamValue::Float(f64::NAN))
+                .is_err()
+        );
+        assert!(p.set_value("noSuchField", ParamValue::Int(1)).is_err());
     }
 
     #[test]
