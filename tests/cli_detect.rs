@@ -1050,3 +1050,209 @@ fn max_pixels_refuses_bombs_and_big_frames_before_decoding() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `seamark detect --dict 4x4_50 --method iterative -q --jobs 2`, then `args`.
+fn detect_iterative(args: &[&str]) -> Output {
+    let mut all = vec![
+        "detect",
+        "--dict",
+        "4x4_50",
+        "--method",
+        "iterative",
+        "-q",
+        "--jobs",
+        "2",
+    ];
+    all.extend_from_slice(args);
+    seamark(&all)
+}
+
+#[test]
+fn shards_of_the_samples_add_up_to_one_run() {
+    let one = detect_iterative(&["samples/"]);
+    assert!(one.status.success(), "{}", stderr(&one));
+    let want = without_elapsed(&one);
+    assert_eq!(want.len(), 16 + 4);
+    let markers: usize = want
+        .iter()
+        .map(|v| v["markers"].as_array().unwrap().len())
+        .sum();
+    assert!(markers >= 24, "the samples hold markers ({markers})");
+    let dir = temp_dir("shards");
+    for n in 1..=3u64 {
+        let mut got = Vec::new();
+        let mut clip_shards = 0;
+        for i in 0..n {
+            let summary = dir.join(format!("summary_{i}_of_{n}.json"));
+            let out = detect_iterative(&[
+                "--shard",
+                &format!("{i}/{n}"),
+                "--summary-json",
+                summary.to_str().unwrap(),
+                "samples/",
+            ]);
+            assert!(out.status.success(), "{i}/{n}: {}", stderr(&out));
+            let records = without_elapsed(&out);
+            assert!(!records.is_empty(), "shard {i}/{n} has work");
+            if records.iter().any(|r| r["path"] == "samples/clip.y4m") {
+                clip_shards += 1;
+            }
+            let s: Value =
+                serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+            assert_eq!(s["shard"], serde_json::json!({"index": i, "count": n}));
+            assert_eq!(s["frames"], Value::Null);
+            assert_eq!(s["items"], records.len());
+            got.extend(records);
+        }
+        // The shards' records in shard order are one run's, in its order; sorted by (path,
+        // frame) as one run sorts its inputs, they are the same too.
+        assert_eq!(got, want, "{n} shards");
+        let key = |v: &Value| (v["path"].as_str().unwrap().to_string(), v["frame"].as_u64());
+        let mut sorted = got.clone();
+        sorted.sort_by_key(key);
+        assert_eq!(sorted, want, "{n} shards");
+        // The clip (16 of the 20 items) is split by frame ranges between the shards.
+        assert_eq!(clip_shards, n, "{n} shards");
+    }
+    // Shard 0 of 2 takes frames 0 to 9 of the clip, and says so.
+    let summary = dir.join("s.json");
+    let out = detect_iterative(&[
+        "--shard",
+        "0/2",
+        "--summary",
+        "--summary-json",
+        summary.to_str().unwrap(),
+        "samples/",
+    ]);
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(
+        s["videos"],
+        serde_json::json!([{"path": "samples/clip.y4m", "start": 0, "end": 10}])
+    );
+    assert!(
+        stderr(&out).contains("shard         0/2"),
+        "{}",
+        stderr(&out)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn frames_select_a_range_and_ranges_of_a_job_array_reunite() {
+    let whole = without_elapsed(&detect_iterative(&["samples/clip.y4m"]));
+    assert_eq!(whole.len(), 16);
+    let frames = |records: &[Value]| -> Vec<u64> {
+        records
+            .iter()
+            .map(|v| v["frame"].as_u64().unwrap())
+            .collect()
+    };
+    for (range, want) in [
+        ("3..7", (3..7).collect::<Vec<u64>>()),
+        ("..4", (0..4).collect()),
+        ("13..", (13..16).collect()),
+        ("5..5", vec![]),
+        ("0..100", (0..16).collect()),
+    ] {
+        let out = detect_iterative(&["--frames", range, "samples/clip.y4m"]);
+        assert!(out.status.success(), "{range}: {}", stderr(&out));
+        let got = without_elapsed(&out);
+        assert_eq!(frames(&got), want, "{range}");
+        for v in &got {
+            let k = v["frame"].as_u64().unwrap();
+            assert_eq!(*v, whole[k as usize], "{range}: frame {k}");
+            assert!((v["time_s"].as_f64().unwrap() - k as f64 / 15.0).abs() < 1e-9);
+        }
+    }
+    // --every counts from frame 0, within the range.
+    let out = detect_iterative(&["--frames", "3..", "--every", "4", "samples/clip.y4m"]);
+    assert_eq!(frames(&without_elapsed(&out)), [4, 8, 12]);
+    // A job array that splits the clip by hand: the ranges' records are the clip's.
+    let mut reunited = Vec::new();
+    for range in ["0..5", "5..11", "11.."] {
+        reunited.extend(without_elapsed(&detect_iterative(&[
+            "--frames",
+            range,
+            "samples/clip.y4m",
+        ])));
+    }
+    assert_eq!(reunited, whole);
+    // Standard input, read through to the range.
+    let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
+    let mut child = common::seamark_cli()
+        .args([
+            "detect",
+            "--dict",
+            "4x4_50",
+            "--method",
+            "iterative",
+            "-q",
+            "--frames",
+            "10..12",
+            "-",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    // The run stops reading after frame 11: a closed pipe is not an error here.
+    let _ = child.stdin.take().unwrap().write_all(&clip);
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let piped = without_elapsed(&out);
+    assert_eq!(frames(&piped), [10, 11]);
+    for v in &piped {
+        assert_eq!(v["path"], "-");
+        assert_eq!(
+            v["markers"],
+            whole[v["frame"].as_u64().unwrap() as usize]["markers"]
+        );
+    }
+    // Still images are not affected by --frames; a range past the clip's end is a note.
+    let out = detect_iterative(&["--frames", "20..", "samples/"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let got = without_elapsed(&out);
+    assert_eq!(got.len(), 4);
+    assert!(got.iter().all(|v| v["frame"].is_null()));
+    assert!(
+        stderr(&out).contains("samples/clip.y4m: no frame in 20..: the stream has 16 frames"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn shard_and_frames_errors_are_clear() {
+    let cases: [(&[&str], &str); 11] = [
+        (
+            &["--shard", "3/3"],
+            "shard index 3 is out of range for 3 shards",
+        ),
+        (&["--shard", "0/0"], "the shard count N must be at least 1"),
+        (&["--shard", "two/4"], "`two` is not a whole number"),
+        (&["--shard", "1"], "expected I/N"),
+        (&["--shard", "/4"], "is the variable set"),
+        (&["--shard", "1/-2"], "`-2` is not a whole number"),
+        (&["--frames", "9..3"], "the start 9 is after the end 3"),
+        (&["--frames", "5"], "expected A..B"),
+        (&["--frames", "1..x"], "`x` is not a frame number"),
+        (&["--shard", "0/2", "-"], "`-` (standard input) is not one"),
+        (
+            &["--shard", "0/2", "--realtime"],
+            "--shard cannot be used with --realtime",
+        ),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["detect", "--dict", "4x4_50", "-q"];
+        all.extend_from_slice(args);
+        all.push("samples/clip.y4m");
+        let out = seamark(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+        let err = stderr(&out);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

@@ -1,6 +1,7 @@
 //! The YUV4MPEG2 reader: round trips through the writer for every colour space, odd sizes with
 //! rounded-up chroma, truncation, bad markers, chunked (pipe-like) readers, and streams written
-//! by ffmpeg's own yuv4mpegpipe muxer (tests/fixtures/y4m/, see the README there).
+//! by ffmpeg's own yuv4mpegpipe muxer (tests/fixtures/y4m/, see the README there), and seeking
+//! to a frame of a file.
 
 mod common;
 
@@ -322,6 +323,88 @@ fn read_errors_are_reported() {
     assert!(
         msg.contains("frame 0") && msg.contains("device gone"),
         "{msg}"
+    );
+}
+
+/// A reader over a byte slice that counts the bytes it hands out (seeks are free).
+struct CountingCursor {
+    inner: io::Cursor<Vec<u8>>,
+    read: std::rc::Rc<std::cell::Cell<u64>>,
+}
+
+impl Read for CountingCursor {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read.set(self.read.get() + n as u64);
+        Ok(n)
+    }
+}
+
+impl io::Seek for CountingCursor {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+#[test]
+fn seek_to_frame_jumps_over_bare_frames_and_refuses_otherwise() {
+    let mut header = Y4mHeader::new(7, 5);
+    header.frame_rate = Some(Ratio { num: 25, den: 1 });
+    let (bytes, lumas) = stream(&header, 10, 9);
+    let frame = 6 + header.frame_bytes();
+    let read = std::rc::Rc::new(std::cell::Cell::new(0u64));
+    let open = |bytes: Vec<u8>| {
+        Y4mReader::new(CountingCursor {
+            inner: io::Cursor::new(bytes),
+            read: read.clone(),
+        })
+        .unwrap()
+    };
+    let mut r = open(bytes.clone());
+    assert_eq!(r.frame_count_estimate().unwrap(), 10);
+    assert!(r.seek_to_frame(6).unwrap());
+    assert_eq!(r.next_index(), 6);
+    let f = r.read_frame().unwrap().unwrap();
+    assert_eq!((f.index, f.time_s), (6, Some(6.0 / 25.0)));
+    assert_eq!(f.luma, lumas[6]);
+    // From the middle too, and the estimate counts from there.
+    assert_eq!(r.frame_count_estimate().unwrap(), 10);
+    assert!(r.seek_to_frame(9).unwrap());
+    assert_eq!(r.read_frame().unwrap().unwrap().luma, lumas[9]);
+    assert_eq!(r.read_frame().unwrap(), None);
+    // Behind the reader, past the end or at the next frame: no move (or no need).
+    let mut r = open(bytes.clone());
+    assert!(!r.seek_to_frame(10).unwrap());
+    assert!(r.seek_to_frame(0).unwrap());
+    assert_eq!(r.read_frame().unwrap().unwrap().index, 0);
+    assert!(!r.seek_to_frame(0).unwrap());
+    assert_eq!(r.read_frame().unwrap().unwrap().luma, lumas[1]);
+    // Frame parameters: refused, the position kept (the frames then read in order).
+    let mut w = Y4mWriter::new(Vec::new(), header.clone()).unwrap();
+    let extra = vec![128u8; header.color_space.extra_plane_bytes(7, 5) as usize];
+    for luma in &lumas {
+        w.write_frame_with_params(luma, &extra, "Ip").unwrap();
+    }
+    let mut r = open(w.into_inner().unwrap());
+    assert!(r.frame_count_estimate().unwrap() >= 10);
+    assert!(!r.seek_to_frame(4).unwrap());
+    assert_eq!(r.read_frame().unwrap().unwrap().luma, lumas[0]);
+    // A truncated stream: frames up to the damage can be reached, not past it.
+    let cut = bytes[..bytes.len() - frame as usize / 2].to_vec();
+    let mut r = open(cut);
+    assert_eq!(r.frame_count_estimate().unwrap(), 9);
+    assert!(r.seek_to_frame(8).unwrap());
+    assert_eq!(r.read_frame().unwrap().unwrap().luma, lumas[8]);
+    assert!(decode_message(r.read_frame().unwrap_err()).contains("frame 9 is truncated"));
+    // A seek reads only the frame headers it checks, not the frames before.
+    let mut r = open(bytes);
+    let before = read.get();
+    assert!(r.seek_to_frame(8).unwrap());
+    r.read_frame().unwrap().unwrap();
+    let used = read.get() - before;
+    assert!(
+        used < 2 * frame,
+        "{used} bytes read for one frame of {frame}"
     );
 }
 

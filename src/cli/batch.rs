@@ -7,14 +7,19 @@
 //! run_batch(paths, &options, |item: WorkItem| -> ItemResult { ... }) -> ExitCode
 //! ```
 //! 1. `paths` are expanded ([`inputs::expand`]); a missing path, an unreadable directory, `-`
-//!    twice, `-` while stdin is a terminal, `--every 0` or an annotation directory that cannot
-//!    be created is reported on stderr (`seamark: error: ...`) and the run ends with status 2
-//!    before any item is processed and before the closure is ever called.
+//!    twice, `-` while stdin is a terminal, `--every 0`, `--shard` with `-` or `--realtime`, or
+//!    an annotation directory that cannot be created is reported on stderr
+//!    (`seamark: error: ...`) and the run ends with status 2 before any item is processed and
+//!    before the closure is ever called. With `--frames` and `--shard` the run then takes only
+//!    its part of the inputs ([`shard::plan`]): whole stills and frame ranges of videos.
 //! 2. Items are produced in input order: each still is one [`WorkItem`] carrying its path
 //!    ([`Payload::Still`]; the closure decodes it, in parallel); each kept frame of a y4m stream
 //!    is one item carrying its luma plane ([`Payload::Frame`]), frames `0, N, 2N, …` with
 //!    `--every N`; with `--realtime` a frame still waiting when a newer one arrives is dropped
-//!    (counted, no record; see [`pipeline::run_ordered_latest`]). A stream that cannot be opened or has a bad header, a stream with no frames
+//!    (counted, no record; see [`pipeline::run_ordered_latest`]). Only frames in the slice's
+//!    range are kept (a file is seeked to its start when it can be); a stream that ends, or is
+//!    damaged, before the range gives a note on stderr and no record, as that frame is not
+//!    this run's. A stream that cannot be opened or has a bad header, a stream with no frames
 //!    and a truncated or corrupt frame each become one error record (frame number included
 //!    where known) without calling the closure; the rest of that stream is abandoned, the other
 //!    inputs go on.
@@ -64,12 +69,13 @@ use super::inputs::{self, Input, InputKind, Location};
 use super::output::{self, CsvWriter, Detected, Outcome, Record};
 use super::pipeline::{self, PipelineConfig};
 use super::progress::{self, Progress};
+use super::shard::{self, FrameRange, Shard, Slice};
 use super::summary::Summary;
 use image::{GrayImage, RgbImage};
 use indicatif::ProgressDrawTarget;
 use seamark::annotate;
 use seamark::y4m::{Y4mLimits, Y4mReader};
-use std::io::{self, BufReader, IsTerminal, Read, Write};
+use std::io::{self, BufReader, IsTerminal, Read, Seek, SeekFrom, Write};
 use std::ops::ControlFlow;
 use std::panic::{self, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -117,6 +123,30 @@ pub struct BatchArgs {
     #[arg(long)]
     pub realtime: bool,
 
+    /// Only video frames A ≤ i < B (from 0, as the records' `frame`; `A..` to the end, `..B`
+    /// from the start). Applies to every y4m input; still images are processed as usual. Records
+    /// keep their true frame numbers and times, and `--every N` still keeps frames 0, N, 2N, …
+    /// (those in the range). Frames before A are not decoded: a file is seeked there when its
+    /// frame headers are bare `FRAME` lines (as ffmpeg writes them), otherwise they are skipped
+    /// by reading; a stream is not read past B. With --realtime, the range says which frames may
+    /// be processed (frames in it can still be dropped). Split one video over a job array by
+    /// giving each task its own range (`--frames 0..9000`, `--frames 9000..18000`, …), or let
+    /// --shard do it.
+    #[arg(long, value_name = "A..B", value_parser = super::shard::parse_frames)]
+    pub frames: Option<FrameRange>,
+
+    /// Process only shard I of N (I from 0 to N-1): for job arrays that split an archive with
+    /// no coordination, e.g. `--shard "$SLURM_ARRAY_TASK_ID/16"` (sbatch --array=0-15) or
+    /// `--shard "$JOB_COMPLETION_INDEX/16"` (a Kubernetes indexed Job with completions 16). The
+    /// run's items — every still, and every frame of every y4m file (within --frames) — in the
+    /// order one run writes them, are cut into N contiguous blocks of equal size; shard I takes
+    /// block I. A long video is thus split by frame ranges (its frame count is its file size
+    /// over the frame size), and the shards' outputs concatenated in shard order are one run's
+    /// records (but for `elapsed_ms`). Every shard must get the same PATHs and options. Not
+    /// with `-` (standard input) or --realtime.
+    #[arg(long, value_name = "I/N", value_parser = super::shard::parse_shard)]
+    pub shard: Option<Shard>,
+
     /// Largest image or video frame accepted, in pixels: checked against each file's or
     /// stream's header before anything is decoded or allocated, so a damaged or hostile file
     /// (a decompression bomb) is an error record, not gigabytes of memory. Image files larger
@@ -152,6 +182,8 @@ impl BatchArgs {
             jobs: self.jobs.map_or(0, |j| j as usize),
             every: self.every,
             realtime: self.realtime,
+            frames: self.frames.unwrap_or(FrameRange::ALL),
+            shard: self.shard,
             max_pixels: self.max_pixels,
             format: self.format,
             pose_columns,
@@ -173,6 +205,10 @@ pub struct BatchOptions {
     pub every: u64,
     /// Drop video frames when detection is behind the stream (`--realtime`).
     pub realtime: bool,
+    /// Video frames to process (`--frames`; [`FrameRange::ALL`] without it).
+    pub frames: FrameRange,
+    /// This run's shard (`--shard`).
+    pub shard: Option<Shard>,
     /// Largest video frame, in pixels (`--max-pixels`; stills are checked by the work's
     /// decoder).
     pub max_pixels: u64,
@@ -198,6 +234,8 @@ impl Default for BatchOptions {
             jobs: 0,
             every: 1,
             realtime: false,
+            frames: FrameRange::ALL,
+            shard: None,
             max_pixels: seamark::io::limits::DEFAULT_MAX_PIXELS,
             format: Format::Jsonl,
             pose_columns: false,
@@ -290,6 +328,10 @@ where
     let mut out = stdout.lock();
     // Not locked for the whole run: the progress bar's ticker thread writes to stderr too.
     let mut err = io::stderr();
+    if let Err(e) = check_options(paths, options) {
+        let _ = writeln!(err, "seamark: error: {e}");
+        return ExitCode::from(2);
+    }
     let reads_stdin = paths.iter().any(|p| p.as_os_str() == "-");
     if reads_stdin && io::stdin().is_terminal() {
         let _ = writeln!(
@@ -313,25 +355,63 @@ where
 enum Prepared {
     Work(WorkItem, Option<PathBuf>),
     Failed(Record),
+    /// A line for stderr that is no record: a stream that ended, or was damaged, before the
+    /// frames this run processes.
+    Note(String),
 }
 
 /// A finished item as the workers hand it to the writer.
-struct Finished {
-    record: Record,
-    /// An output (annotation) that could not be written.
-    output_error: Option<String>,
+enum Finished {
+    Item {
+        /// Boxed: a note is small and records are large.
+        record: Box<Record>,
+        /// An output (annotation) that could not be written.
+        output_error: Option<String>,
+    },
+    Note(String),
+}
+
+/// Where a y4m stream's bytes come from: a file can seek (to `--frames`' start).
+enum Source {
+    File(BufReader<std::fs::File>),
+    Stdin(BufReader<Box<dyn Read + Send>>),
+}
+
+impl Read for Source {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        match self {
+            Source::File(f) => f.read(buf),
+            Source::Stdin(r) => r.read(buf),
+        }
+    }
+}
+
+impl Seek for Source {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        match self {
+            Source::File(f) => f.seek(pos),
+            Source::Stdin(_) => Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                "standard input cannot seek",
+            )),
+        }
+    }
 }
 
 /// The y4m stream being read.
 struct Stream {
     input: usize,
-    reader: Y4mReader<Box<dyn Read + Send>>,
+    /// The frames to process.
+    frames: FrameRange,
+    reader: Y4mReader<Source>,
 }
 
 /// Produces the items in input order, reading y4m streams as it goes.
 struct Items<'a> {
     inputs: &'a [Input],
-    next_input: usize,
+    /// The parts of the inputs this run processes, in input order.
+    slices: &'a [Slice],
+    next_slice: usize,
     every: u64,
     y4m_limits: Y4mLimits,
     annotate_dir: Option<&'a Path>,
@@ -363,23 +443,55 @@ impl Items<'_> {
         })
     }
 
+    /// What the end of a stream before frame `index` gives: the error record of a stream with
+    /// no frames, a note if the stream ended before the range, or nothing.
+    fn ended(&self, input: usize, index: u64, range: FrameRange) -> Option<Prepared> {
+        if index == 0 {
+            Some(self.failed(input, None, None, "y4m: the stream has no frames".into()))
+        } else if index < range.start {
+            Some(Prepared::Note(format!(
+                "{}: no frame in {range}: the stream has {index} frames",
+                self.inputs[input].display
+            )))
+        } else {
+            None
+        }
+    }
+
     /// The next item of the current stream, or `None` when it is finished.
     fn next_frame(&mut self) -> Option<Prepared> {
         let st = self.stream.as_mut()?;
         let input = st.input;
-        // Skip to the next kept frame without keeping pixels.
-        while st.reader.next_index() % self.every != 0 {
+        let range = st.frames;
+        // Skip to the next kept frame (in the range, a multiple of --every) without keeping
+        // pixels; stop at the range's end. A frame outside the range that is damaged is not
+        // this run's to report (another shard's, or outside --frames): a note, not a record.
+        loop {
             let index = st.reader.next_index();
+            if range.end.is_some_and(|e| index >= e) {
+                self.stream = None;
+                return None;
+            }
+            if index >= range.start && index % self.every == 0 {
+                break;
+            }
             match st.reader.skip_frame() {
                 Ok(Some(_)) => {}
                 Ok(None) => {
                     self.stream = None;
-                    return None;
+                    return self.ended(input, index, range);
                 }
                 Err(e) => {
                     let t = st.reader.header().frame_time(index);
                     self.stream = None;
-                    return Some(self.failed(input, Some(index), t, e.to_string()));
+                    return Some(if range.contains(index) {
+                        self.failed(input, Some(index), t, e.to_string())
+                    } else {
+                        Prepared::Note(format!(
+                            "{}, frame {index}: {e} (outside frames {range}: not reported here)",
+                            self.inputs[input].display
+                        ))
+                    });
                 }
             }
         }
@@ -401,8 +513,7 @@ impl Items<'_> {
             }
             Ok(None) => {
                 self.stream = None;
-                (index == 0)
-                    .then(|| self.failed(input, None, None, "y4m: the stream has no frames".into()))
+                self.ended(input, index, range)
             }
             Err(e) => {
                 let t = st.reader.header().frame_time(index);
@@ -424,9 +535,10 @@ impl Iterator for Items<'_> {
                     None => continue,
                 }
             }
-            let i = self.next_input;
-            let input = self.inputs.get(i)?;
-            self.next_input += 1;
+            let slice = *self.slices.get(self.next_slice)?;
+            self.next_slice += 1;
+            let i = slice.input;
+            let input = &self.inputs[i];
             match (input.kind, &input.location) {
                 (InputKind::Still, Location::File(p)) => {
                     let annotate = self.annotate_path(i, None);
@@ -443,9 +555,9 @@ impl Iterator for Items<'_> {
                     ));
                 }
                 (_, location) => {
-                    let source: Box<dyn Read + Send> = match location {
+                    let source = match location {
                         Location::File(p) => match std::fs::File::open(p) {
-                            Ok(f) => Box::new(BufReader::with_capacity(1 << 20, f)),
+                            Ok(f) => Source::File(BufReader::with_capacity(1 << 20, f)),
                             Err(e) => {
                                 return Some(self.failed(
                                     i,
@@ -456,7 +568,7 @@ impl Iterator for Items<'_> {
                             }
                         },
                         Location::Stdin => match self.stdin.take() {
-                            Some(r) => Box::new(BufReader::with_capacity(1 << 20, r)),
+                            Some(r) => Source::Stdin(BufReader::with_capacity(1 << 20, r)),
                             None => {
                                 return Some(self.failed(
                                     i,
@@ -467,10 +579,23 @@ impl Iterator for Items<'_> {
                             }
                         },
                     };
-                    match Y4mReader::with_limits(source, self.y4m_limits) {
-                        Ok(reader) => self.stream = Some(Stream { input: i, reader }),
+                    let mut reader = match Y4mReader::with_limits(source, self.y4m_limits) {
+                        Ok(reader) => reader,
                         Err(e) => return Some(self.failed(i, None, None, e.to_string())),
+                    };
+                    // A file goes straight to the range's first frame when it can (see
+                    // `seek_to_frame`); otherwise `next_frame` skips the frames before it.
+                    if slice.frames.start > 0
+                        && matches!(location, Location::File(_))
+                        && let Err(e) = reader.seek_to_frame(slice.frames.start)
+                    {
+                        return Some(self.failed(i, None, None, e.to_string()));
                     }
+                    self.stream = Some(Stream {
+                        input: i,
+                        frames: slice.frames,
+                        reader,
+                    });
                 }
             }
         }
@@ -514,11 +639,12 @@ where
 {
     let (item, annotate_path) = match p {
         Prepared::Failed(record) => {
-            return Finished {
-                record,
+            return Finished::Item {
+                record: Box::new(record),
                 output_error: None,
             };
         }
+        Prepared::Note(line) => return Finished::Note(line),
         Prepared::Work(item, a) => (item, a),
     };
     let (path, frame, time_s) = (item.path.clone(), item.frame, item.time_s);
@@ -547,15 +673,40 @@ where
             Outcome::Detected(d)
         }
     };
-    Finished {
-        record: Record {
+    Finished::Item {
+        record: Box::new(Record {
             path,
             frame,
             time_s,
             outcome,
-        },
+        }),
         output_error,
     }
+}
+
+/// The checks of the options against each other, before anything is read.
+fn check_options(paths: &[PathBuf], options: &BatchOptions) -> Result<(), String> {
+    if options.every == 0 {
+        return Err("--every must be at least 1".into());
+    }
+    options
+        .frames
+        .check()
+        .map_err(|e| format!("--frames {}: {e}", options.frames))?;
+    if let Some(sh) = options.shard {
+        sh.check().map_err(|e| format!("--shard {sh}: {e}"))?;
+        if options.realtime {
+            return Err(
+                "--shard cannot be used with --realtime: --realtime drops frames by \
+                        timing, so the shards' records would not add up to one run's"
+                    .into(),
+            );
+        }
+        if paths.iter().any(|p| p.as_os_str() == "-") {
+            return Err(shard::stdin_message());
+        }
+    }
+    Ok(())
 }
 
 /// [`run_batch`] with the standard streams given.
@@ -584,13 +735,29 @@ where
             records: 0,
         }
     };
-    if options.every == 0 {
-        return fail_early(stderr, "--every must be at least 1".into());
+    if let Err(e) = check_options(paths, options) {
+        return fail_early(stderr, e);
     }
     let inputs = match inputs::expand(paths) {
         Ok(i) => i,
         Err(e) => return fail_early(stderr, e),
     };
+    let y4m_limits = Y4mLimits {
+        max_pixels: options.max_pixels,
+        ..Y4mLimits::default()
+    };
+    let slices = match shard::plan(&inputs, options.frames, options.shard, y4m_limits) {
+        Ok(s) => s,
+        Err(e) => return fail_early(stderr, e),
+    };
+    if let Some(sh) = options.shard
+        && slices.is_empty()
+    {
+        let _ = writeln!(
+            stderr,
+            "seamark: shard {sh} has nothing to process: the inputs hold fewer items than shards"
+        );
+    }
     if let Some(dir) = &options.annotate
         && let Err(e) = std::fs::create_dir_all(dir)
     {
@@ -601,10 +768,10 @@ where
     }
 
     // The total is known when every input is a still; streams have no known length.
-    let total = inputs
+    let total = slices
         .iter()
-        .all(|i| i.kind == InputKind::Still)
-        .then_some(inputs.len() as u64);
+        .all(|s| inputs[s.input].kind == InputKind::Still)
+        .then_some(slices.len() as u64);
     let progress = match progress_target {
         Some(target) => Progress::with_target(total, target),
         None => Progress::hidden(),
@@ -612,7 +779,14 @@ where
     let csv = CsvWriter {
         pose: options.pose_columns,
     };
-    let mut summary = Summary::new(inputs.len());
+    let mut summary = Summary::new(slices.len());
+    summary.shard = options.shard;
+    summary.frames = (options.frames != FrameRange::ALL).then_some(options.frames);
+    summary.videos = slices
+        .iter()
+        .filter(|s| inputs[s.input].kind == InputKind::Y4m)
+        .map(|s| (inputs[s.input].display.clone(), s.frames))
+        .collect();
     let mut records = 0u64;
     let mut output_failures = 0u64;
     let mut fatal: Option<String> = None;
@@ -636,12 +810,10 @@ where
     if write_result(header_result, &mut fatal).is_continue() {
         let items = Items {
             inputs: &inputs,
-            next_input: 0,
+            slices: &slices,
+            next_slice: 0,
             every: options.every,
-            y4m_limits: Y4mLimits {
-                max_pixels: options.max_pixels,
-                ..Y4mLimits::default()
-            },
+            y4m_limits,
             annotate_dir: options.annotate.as_deref(),
             stdin,
             stream: None,
@@ -655,10 +827,18 @@ where
             config.max_in_flight = m.max(1);
         }
         let emit = |f: Finished| -> ControlFlow<()> {
-            let Finished {
-                record,
-                output_error,
-            } = f;
+            let (record, output_error) = match f {
+                Finished::Item {
+                    record,
+                    output_error,
+                } => (*record, output_error),
+                Finished::Note(line) => {
+                    progress.suspend(|| {
+                        let _ = writeln!(stderr, "seamark: {line}");
+                    });
+                    return ControlFlow::Continue(());
+                }
+            };
             if let Some(msg) = record.error() {
                 let line = format!("seamark: {}: {msg}", record.location());
                 progress.suspend(|| {

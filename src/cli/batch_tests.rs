@@ -10,6 +10,7 @@ use super::batch::{
     WorkItem, run_batch_io,
 };
 use super::output::{Detected, MarkerRecord};
+use super::shard::{FrameRange, Shard};
 use super::testutil::{TempDir, splitmix64};
 use clap::Parser;
 use image::{GrayImage, RgbImage};
@@ -790,6 +791,10 @@ fn batch_flags_parse() {
         "--realtime",
         "--max-pixels",
         "5000",
+        "--frames",
+        "10..20",
+        "--shard",
+        "1/4",
         "v.y4m",
     ])
     .unwrap();
@@ -800,6 +805,11 @@ fn batch_flags_parse() {
             jobs: 3,
             every: 10,
             realtime: true,
+            frames: FrameRange {
+                start: 10,
+                end: Some(20),
+            },
+            shard: Some(Shard { index: 1, count: 4 }),
             max_pixels: 5000,
             format: Format::Csv,
             pose_columns: true,
@@ -815,4 +825,373 @@ fn batch_flags_parse() {
     assert!(T::try_parse_from(["x", "--jobs", "0", "a"]).is_err());
     assert!(T::try_parse_from(["x", "--format", "xml", "a"]).is_err());
     assert!(T::try_parse_from(["x", "--max-pixels", "0", "a"]).is_err());
+    for bad in [
+        ["--shard", "4/4"],
+        ["--shard", "0/0"],
+        ["--shard", "/4"],
+        ["--frames", "9..3"],
+        ["--frames", "3"],
+    ] {
+        let e = T::try_parse_from(["x", bad[0], bad[1], "a"]).unwrap_err();
+        assert!(e.to_string().contains(bad[1]), "{bad:?}: {e}");
+    }
+    let t = T::try_parse_from(["x", "--frames", "..5", "a"]).unwrap();
+    assert_eq!(
+        t.batch.options(false).frames,
+        FrameRange {
+            start: 0,
+            end: Some(5)
+        }
+    );
+}
+
+/// A y4m stream whose frame headers carry parameters (`FRAME Ixx`), so its length does not
+/// give its frame count and it cannot be seeked.
+fn y4m_with_params(frames: u64, w: u32, h: u32) -> Vec<u8> {
+    let mut header = Y4mHeader::new(w, h);
+    header.frame_rate = Some(Ratio { num: 25, den: 1 });
+    header.color_space = ColorSpace::Mono;
+    let mut wr = Y4mWriter::new(Vec::new(), header).unwrap();
+    for k in 0..frames {
+        wr.write_frame_with_params(&frame_luma(k, w, h), &[], &format!("Ip XK={k:040}"))
+            .unwrap();
+    }
+    wr.into_inner().unwrap()
+}
+
+/// The error lines of stderr (the notes about ranges left out).
+fn error_lines(err: &str) -> Vec<&str> {
+    err.lines()
+        .filter(|l| !l.contains("no frame in ") && !l.contains("outside frames "))
+        .collect()
+}
+
+#[test]
+fn shards_concatenated_in_order_are_one_run() {
+    let t = TempDir::new("batch-shards");
+    corpus(t.path());
+    // A long stream (43 frames, --every 3 keeps 15) and one whose frame parameters make its
+    // length overstate its frame count.
+    fs::write(t.path().join("long.y4m"), y4m_bytes(43, 8, 4)).unwrap();
+    fs::write(t.path().join("params.y4m"), y4m_with_params(9, 8, 4)).unwrap();
+    // And one damaged in its frame 3 header: the shards after it read up to the damage, and
+    // only the shard whose range holds frame 3 reports it.
+    let mut damaged = y4m_with_params(30, 8, 4);
+    let at = (0..3).fold(0, |from, _| {
+        from + damaged[from..]
+            .windows(5)
+            .position(|w| w == b"FRAME")
+            .unwrap()
+            + 1
+    });
+    let at = at
+        + damaged[at..]
+            .windows(5)
+            .position(|w| w == b"FRAME")
+            .unwrap();
+    damaged[at + 4] = b'X';
+    fs::write(t.path().join("params_damaged.y4m"), damaged).unwrap();
+    let paths = vec![t.path().to_path_buf(), t.path().join("a.png")];
+    for (every, frames) in [
+        (1, FrameRange::ALL),
+        (3, FrameRange::ALL),
+        (
+            1,
+            FrameRange {
+                start: 2,
+                end: Some(9),
+            },
+        ),
+        (
+            2,
+            FrameRange {
+                start: 5,
+                end: None,
+            },
+        ),
+    ] {
+        let base = BatchOptions {
+            every,
+            frames,
+            ..options(2)
+        };
+        let (one, one_out, one_err) = run(&paths, &base, None, true);
+        assert!(one_out.lines().count() > 20, "{one_out}");
+        for n in 1..=7u64 {
+            let mut out = String::new();
+            let mut errors = String::new();
+            let (mut items, mut failures, mut exit) = (0, 0, 0);
+            let mut videos: Vec<(String, FrameRange)> = Vec::new();
+            for index in 0..n {
+                let opts = BatchOptions {
+                    shard: Some(Shard { index, count: n }),
+                    ..base.clone()
+                };
+                let (r, o, e) = run(&paths, &opts, None, true);
+                out.push_str(&o);
+                for l in error_lines(&e) {
+                    errors.push_str(l);
+                    errors.push('\n');
+                }
+                items += r.summary.items();
+                failures += r.summary.failures;
+                exit = exit.max(r.exit_code);
+                assert_eq!(r.summary.shard, opts.shard);
+                videos.extend(r.summary.videos.clone());
+            }
+            let what = format!("every {every}, frames {frames}, {n} shards");
+            assert_eq!(out, one_out, "{what}");
+            assert_eq!(
+                errors.lines().collect::<Vec<_>>(),
+                error_lines(&one_err),
+                "{what}"
+            );
+            assert_eq!(
+                (items, failures, exit),
+                (one.summary.items(), one.summary.failures, one.exit_code),
+                "{what}"
+            );
+            // The shards' video ranges tile each video's range.
+            for (path, _) in &one.summary.videos {
+                let mut parts: Vec<FrameRange> = videos
+                    .iter()
+                    .filter(|(p, _)| p == path)
+                    .map(|(_, f)| *f)
+                    .collect();
+                parts.sort_by_key(|f| f.start);
+                assert_eq!(parts[0].start, frames.start, "{what}: {path}");
+                assert_eq!(parts.last().unwrap().end, frames.end, "{what}: {path}");
+                for w in parts.windows(2) {
+                    assert_eq!(w[0].end, Some(w[1].start), "{what}: {path}: {parts:?}");
+                }
+            }
+        }
+    }
+    // The long stream is split between shards: each of 3 takes part of it.
+    let opts = |index| BatchOptions {
+        shard: Some(Shard { index, count: 3 }),
+        ..options(2)
+    };
+    let long = t.path().join("long.y4m");
+    let parts: Vec<Vec<u64>> = (0..3)
+        .map(|i| {
+            let (_, out, _) = run(std::slice::from_ref(&long), &opts(i), None, true);
+            jsonl(&out)
+                .iter()
+                .map(|v| v["frame"].as_u64().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(
+        parts,
+        vec![
+            (0..14).collect::<Vec<_>>(),
+            (14..28).collect(),
+            (28..43).collect()
+        ]
+    );
+}
+
+#[test]
+fn frame_ranges_seek_files_skip_streams_and_stop_early() {
+    let t = TempDir::new("batch-frames");
+    let bytes = y4m_bytes(12, 8, 4);
+    let frames = |out: &str| -> Vec<u64> {
+        jsonl(out)
+            .iter()
+            .map(|v| v["frame"].as_u64().unwrap())
+            .collect()
+    };
+    let range = |start, end| BatchOptions {
+        frames: FrameRange { start, end },
+        ..options(2)
+    };
+    // Standard input (read through): frames 3 to 6, their true numbers and times.
+    let (r, out, err) = run(
+        &["-".into()],
+        &range(3, Some(7)),
+        Some(Box::new(io::Cursor::new(bytes.clone()))),
+        true,
+    );
+    assert_eq!((r.exit_code, err.as_str()), (0, ""));
+    assert_eq!(frames(&out), vec![3, 4, 5, 6]);
+    let times: Vec<f64> = jsonl(&out)
+        .iter()
+        .map(|v| v["time_s"].as_f64().unwrap())
+        .collect();
+    assert_eq!(times, vec![0.12, 0.16, 0.2, 0.24]);
+    // The whole run's records for those frames are the same.
+    let (_, all, _) = run(
+        &["-".into()],
+        &options(2),
+        Some(Box::new(io::Cursor::new(bytes.clone()))),
+        true,
+    );
+    assert_eq!(
+        out,
+        all.lines()
+            .skip(3)
+            .take(4)
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+    );
+    // `..B` stops reading the stream: a 4.6 MB stream is not read to its end.
+    let long = y4m_bytes(40, 320, 240);
+    let read = Arc::new(AtomicU64::new(0));
+    let stdin = Counting {
+        inner: io::Cursor::new(long.clone()),
+        read: read.clone(),
+    };
+    let (_, out, _) = run(
+        &["-".into()],
+        &range(0, Some(2)),
+        Some(Box::new(stdin)),
+        true,
+    );
+    assert_eq!(frames(&out), vec![0, 1]);
+    assert!(
+        read.load(Ordering::SeqCst) < long.len() as u64 / 2,
+        "{} of {} bytes read",
+        read.load(Ordering::SeqCst),
+        long.len()
+    );
+    // A file is seeked to the range's start: a damaged frame header before it is not read
+    // (one run stops there with an error record; the range goes on).
+    let mut damaged = bytes.clone();
+    let frame = 6 + 8 * 4 + 2 * 4 * 2;
+    let header = damaged.len() - 12 * frame;
+    damaged[header + 2 * frame + 4] = b'X'; // frame 2: "FRAMX"
+    let file = t.path().join("damaged.y4m");
+    fs::write(&file, &damaged).unwrap();
+    let (r, out, _) = run(std::slice::from_ref(&file), &options(2), None, true);
+    assert_eq!(r.exit_code, 2);
+    assert_eq!(frames(&out), vec![0, 1, 2]);
+    assert!(
+        jsonl(&out)[2]["error"]
+            .as_str()
+            .unwrap()
+            .contains("expected a `FRAME` header")
+    );
+    let (r, out, err) = run(std::slice::from_ref(&file), &range(5, None), None, true);
+    assert_eq!((r.exit_code, err.as_str()), (0, ""));
+    assert_eq!(frames(&out), (5..12).collect::<Vec<_>>());
+    // The same file through standard input is read through: the damage before the range is a
+    // note on stderr, with no record (the frame is not this run's).
+    let (r, out, err) = run(
+        &["-".into()],
+        &range(5, None),
+        Some(Box::new(io::Cursor::new(damaged))),
+        true,
+    );
+    assert_eq!((r.exit_code, out.as_str()), (0, ""));
+    assert!(
+        err.contains("-, frame 2: cannot decode: y4m: frame 2: expected a `FRAME` header")
+            && err.contains("outside frames 5..: not reported here"),
+        "{err}"
+    );
+    // A stream with frame parameters is skipped by reading, with the same frames.
+    let params = t.path().join("params.y4m");
+    fs::write(&params, y4m_with_params(12, 8, 4)).unwrap();
+    let (_, out, _) = run(
+        std::slice::from_ref(&params),
+        &range(7, Some(10)),
+        None,
+        true,
+    );
+    assert_eq!(frames(&out), vec![7, 8, 9]);
+    // A range past the end: no record, a note; an empty range: nothing at all.
+    let (r, out, err) = run(std::slice::from_ref(&params), &range(30, None), None, true);
+    assert_eq!((r.exit_code, out.as_str()), (0, ""));
+    assert!(
+        err.contains("params.y4m: no frame in 30..: the stream has 12 frames"),
+        "{err}"
+    );
+    let (r, out, err) = run(
+        std::slice::from_ref(&params),
+        &range(4, Some(4)),
+        None,
+        true,
+    );
+    assert_eq!((r.exit_code, out.as_str(), err.as_str()), (0, "", ""));
+    // Stills are not affected; the summary states the range.
+    fs::write(t.path().join("s.png"), b"FAKE 1").unwrap();
+    let (r, out, _) = run(&[t.path().join("s.png")], &range(5, Some(6)), None, true);
+    assert_eq!(jsonl(&out).len(), 1);
+    let j = r.summary.to_json();
+    assert_eq!(j["frames"], serde_json::json!({"start": 5, "end": 6}));
+    assert_eq!(j["shard"], Value::Null);
+}
+
+#[test]
+fn shard_option_errors_before_any_work() {
+    let t = TempDir::new("batch-shard-errors");
+    fs::write(t.path().join("a.png"), b"FAKE 1").unwrap();
+    let a = t.path().join("a.png");
+    let shard = Some(Shard { index: 0, count: 2 });
+    let cases: [(Vec<PathBuf>, BatchOptions, &str); 5] = [
+        (
+            vec![a.clone(), "-".into()],
+            BatchOptions {
+                shard,
+                ..options(1)
+            },
+            "`-` (standard input) is not one",
+        ),
+        (
+            vec![a.clone()],
+            BatchOptions {
+                shard,
+                realtime: true,
+                ..options(1)
+            },
+            "--shard cannot be used with --realtime",
+        ),
+        (
+            vec![a.clone()],
+            BatchOptions {
+                shard: Some(Shard { index: 2, count: 2 }),
+                ..options(1)
+            },
+            "--shard 2/2: shard index 2 is out of range",
+        ),
+        (
+            vec![a.clone()],
+            BatchOptions {
+                shard: Some(Shard { index: 0, count: 0 }),
+                ..options(1)
+            },
+            "at least 1",
+        ),
+        (
+            vec![a.clone()],
+            BatchOptions {
+                frames: FrameRange {
+                    start: 4,
+                    end: Some(2),
+                },
+                ..options(1)
+            },
+            "--frames 4..2: the start 4 is after the end 2",
+        ),
+    ];
+    for (paths, opts, needle) in cases {
+        let (r, out, err) = run(&paths, &opts, None, true);
+        assert_eq!((r.exit_code, out.as_str()), (2, ""), "{needle}");
+        assert!(
+            err.starts_with("seamark: error: ") && err.contains(needle),
+            "{err}"
+        );
+    }
+    // More shards than items: the empty ones say so and succeed.
+    let (r, out, err) = run(
+        std::slice::from_ref(&a),
+        &BatchOptions {
+            shard: Some(Shard { index: 0, count: 2 }),
+            ..options(1)
+        },
+        None,
+        true,
+    );
+    assert_eq!((r.exit_code, out.as_str()), (0, ""));
+    assert!(err.contains("shard 0/2 has nothing to process"), "{err}");
 }

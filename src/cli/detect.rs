@@ -157,7 +157,11 @@ Examples:
   seamark detect --dict 4x4_50 --method iterative samples/
   ffmpeg -i dive.mp4 -f yuv4mpegpipe - | seamark detect --dict 4x4_50 --method clahe -
   seamark detect --dict 6x6_250 --refine subpix --camera cam.yml --marker-length 0.15 --format csv img/
-  seamark detect --dict 4x4_50 --camera cam.yml --rig station.json dive.y4m";
+  seamark detect --dict 4x4_50 --camera cam.yml --rig station.json dive.y4m
+  seamark detect --dict 4x4_50 --frames 9000..18000 dive.y4m       # frames 9000 to 17999
+  seamark detect --dict 4x4_50 --shard \"$SLURM_ARRAY_TASK_ID/16\" archive/ > part_$SLURM_ARRAY_TASK_ID.jsonl
+    (sbatch --array=0-15; Kubernetes: --shard \"$JOB_COMPLETION_INDEX/16\" with completions 16;
+     cat part_0.jsonl ... part_15.jsonl is one run's output, but for elapsed_ms)";
 
 /// Where poses get their intrinsics.
 enum Intrinsics {

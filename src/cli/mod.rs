@@ -20,6 +20,7 @@ pub mod inputs;
 pub mod output;
 pub mod pipeline;
 pub mod progress;
+pub mod shard;
 pub mod summary;
 #[cfg(test)]
 mod testutil;

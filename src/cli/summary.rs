@@ -14,11 +14,18 @@
 //! ```text
 //! {"inputs": 3, "items": 120, "processed": 118, "failures": 2, "images": 2, "video_frames": 116,
 //!  "dropped": 0, "markers": [{"id": 7, "detected": 100, "percent": 84.7457627118644}],
-//!  "elapsed_s": 3.2}
+//!  "shard": {"index": 1, "count": 4}, "frames": {"start": 0, "end": 9000},
+//!  "videos": [{"path": "dive.y4m", "start": 2250, "end": 4500}], "elapsed_s": 3.2}
 //! ```
-//! (`markers` sorted by id; `elapsed_s` the run's wall time.)
+//! (`markers` sorted by id; `shard` is `--shard` and `frames` is `--frames`, `null` without
+//! them; `videos` lists the y4m inputs read with the frames this run took of each (`end`
+//! `null`: to the end of the stream), so a shard's summary says which part of the archive its
+//! records cover; `elapsed_s` the run's wall time.) With `--shard`, `inputs` counts the inputs
+//! of this shard (a video split between shards counts in each), and the items, failures and
+//! detections of the shards add up to one run's.
 
 use super::output::{Outcome, Record};
+use super::shard::{FrameRange, Shard};
 use serde_json::{Value, json};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{self, Write};
@@ -40,6 +47,12 @@ pub struct Summary {
     pub detected: BTreeMap<u32, u64>,
     /// Wall time of the run in seconds.
     pub elapsed_s: f64,
+    /// `--shard`.
+    pub shard: Option<Shard>,
+    /// `--frames`, if given.
+    pub frames: Option<FrameRange>,
+    /// The y4m inputs read (display path) and the frames taken of each.
+    pub videos: Vec<(String, FrameRange)>,
 }
 
 impl Summary {
@@ -104,6 +117,13 @@ impl Summary {
             "video_frames": self.video_frames,
             "dropped": self.dropped,
             "markers": markers,
+            "shard": self.shard.map(|s| json!({"index": s.index, "count": s.count})),
+            "frames": self.frames.map(|f| json!({"start": f.start, "end": f.end})),
+            "videos": self
+                .videos
+                .iter()
+                .map(|(path, f)| json!({"path": path, "start": f.start, "end": f.end}))
+                .collect::<Vec<Value>>(),
             "elapsed_s": (self.elapsed_s * 1000.0).round() / 1000.0,
         })
     }
@@ -111,6 +131,12 @@ impl Summary {
     /// The readable table printed by `--summary`.
     pub fn write_table(&self, w: &mut dyn Write) -> io::Result<()> {
         writeln!(w, "seamark summary")?;
+        if let Some(s) = self.shard {
+            writeln!(w, "  shard         {s}")?;
+        }
+        if let Some(f) = self.frames {
+            writeln!(w, "  frames        {f} (video frames)")?;
+        }
         writeln!(w, "  inputs        {}", self.inputs)?;
         writeln!(
             w,

@@ -19,10 +19,14 @@
 //!
 //! The reader never panics; every malformed input is an [`Error::Decode`] whose message starts
 //! with `y4m:`. Pass a buffered reader (`std::io::BufReader`): header lines are read byte by byte.
+//!
+//! On a seekable source (a file), [`Y4mReader::frame_count_estimate`] and
+//! [`Y4mReader::seek_to_frame`] let a range of frames be read without reading the frames before
+//! it (`seamark detect --frames A..B`, `--shard I/N`).
 
 use crate::Error;
 use image::GrayImage;
-use std::io::{self, Read, Write};
+use std::io::{self, Read, Seek, SeekFrom, Write};
 
 /// The YUV4MPEG2 magic that starts every stream.
 const MAGIC: &[u8] = b"YUV4MPEG2";
@@ -575,6 +579,84 @@ impl<R: Read> Y4mReader<R> {
             self.header.height,
             self.header.color_space.tag()
         ))
+    }
+}
+
+/// A bare frame header, as ffmpeg writes every one.
+const BARE_FRAME_LINE: &[u8] = b"FRAME\n";
+
+impl<R: Read + Seek> Y4mReader<R> {
+    /// How many frames the stream holds if every frame header is a bare `FRAME\n` (as ffmpeg
+    /// writes them): [`next_index`](Self::next_index) plus the bytes left from the current
+    /// position divided by `6 + frame_bytes` (a truncated last frame not counted). Frame
+    /// parameters make frames longer, so the true count is never larger; it is an estimate for
+    /// splitting a file by frame ranges, not a promise. The position is unchanged. Meant for a
+    /// reader at a frame boundary (after the header or after a whole frame).
+    pub fn frame_count_estimate(&mut self) -> Result<u64, Error> {
+        let io_error = |e: io::Error| Error::Decode(format!("y4m: cannot seek: {e}"));
+        let here = self.inner.stream_position().map_err(io_error)?;
+        let end = self.inner.seek(SeekFrom::End(0)).map_err(io_error)?;
+        self.inner.seek(SeekFrom::Start(here)).map_err(io_error)?;
+        let frame_size = BARE_FRAME_LINE.len() as u64 + self.header.frame_bytes();
+        Ok(self.next_index + end.saturating_sub(here) / frame_size)
+    }
+
+    /// Moves to frame `index` without reading the frames before it, when the stream shows that
+    /// it can: the next frame header (at the current position) is a bare `FRAME\n`, and so are
+    /// the 6 bytes where frame `index`'s header is if every frame in between has one. Then
+    /// `Ok(true)` and [`next_index`](Self::next_index) is `index` (frames keep their true
+    /// numbers and times). Otherwise `Ok(false)` with the position unchanged: frame
+    /// parameters, a stream shorter than `index + 1` frames, `index` behind the reader or a
+    /// finished stream; [`skip_frame`](Self::skip_frame) then gets there by reading. Also
+    /// `Ok(true)` when `index` is already the next frame. A frame damaged *before* `index` is
+    /// not seen (reading would have stopped there); an I/O error ends the stream.
+    pub fn seek_to_frame(&mut self, index: u64) -> Result<bool, Error> {
+        if self.finished || index < self.next_index {
+            return Ok(false);
+        }
+        if index == self.next_index {
+            return Ok(true);
+        }
+        match self.try_seek(index) {
+            Ok(moved) => {
+                if moved {
+                    self.next_index = index;
+                }
+                Ok(moved)
+            }
+            Err(e) => {
+                self.finished = true;
+                Err(Error::Decode(format!(
+                    "y4m: cannot seek to frame {index}: {e}"
+                )))
+            }
+        }
+    }
+
+    fn try_seek(&mut self, index: u64) -> io::Result<bool> {
+        let here = self.inner.stream_position()?;
+        let end = self.inner.seek(SeekFrom::End(0))?;
+        let frame_size = BARE_FRAME_LINE.len() as u64 + self.header.frame_bytes();
+        let target = (index - self.next_index)
+            .checked_mul(frame_size)
+            .and_then(|d| d.checked_add(here))
+            .filter(|t| t.saturating_add(BARE_FRAME_LINE.len() as u64) <= end);
+        let mut bare_at = |pos: u64| -> io::Result<bool> {
+            self.inner.seek(SeekFrom::Start(pos))?;
+            let mut line = [0u8; 6];
+            self.inner.read_exact(&mut line)?;
+            Ok(line == BARE_FRAME_LINE)
+        };
+        let moved = match target {
+            Some(t) => bare_at(here)? && bare_at(t)?,
+            None => false,
+        };
+        let to = match (moved, target) {
+            (true, Some(t)) => t,
+            _ => here,
+        };
+        self.inner.seek(SeekFrom::Start(to))?;
+        Ok(moved)
     }
 }
 
