@@ -149,6 +149,12 @@ pub fn draw_line(img: &mut RgbImage, a: [f32; 2], b: [f32; 2], color: Rgb<u8>, t
         return;
     }
     let t = clamp_size(img, thickness);
+    if t == 1
+        && let (Some(p), Some(q)) = (inside_pixel(img, a), inside_pixel(img, b))
+    {
+        opencv_line_8(img, p, q, color);
+        return;
+    }
     let margin = f64::from(t) + 1.0;
     let min = [-margin, -margin];
     let max = [
@@ -180,6 +186,47 @@ pub fn draw_line(img: &mut RgbImage, a: [f32; 2], b: [f32; 2], color: Rgb<u8>, t
         if e2 <= dx {
             err += dx;
             y0 += sy;
+        }
+    }
+}
+
+/// The pixel of a point with integral coordinates inside the image, else `None`.
+fn inside_pixel(img: &RgbImage, p: [f64; 2]) -> Option<(i64, i64)> {
+    let (x, y) = (p[0].round(), p[1].round());
+    let inside = x >= 0.0 && y >= 0.0 && x < f64::from(img.width()) && y < f64::from(img.height());
+    inside.then_some((x as i64, y as i64))
+}
+
+/// A one-pixel line between two pixels inside the image, pixel for pixel as OpenCV's
+/// `cv::line(..., thickness 1, LINE_8)` draws it: `cv::LineIterator` with 8-connectivity,
+/// walked left to right (imgproc/src/drawing.cpp, `Line`). Along the major axis one step per
+/// pixel; the error starts at `major − 2·minor`, and a negative error (before the update) also
+/// steps the minor axis — which decides the ties that a symmetric Bresenham breaks the other
+/// way.
+fn opencv_line_8(img: &mut RgbImage, p: (i64, i64), q: (i64, i64), color: Rgb<u8>) {
+    let ((x0, y0), (x1, y1)) = if q.0 < p.0 { (q, p) } else { (p, q) };
+    let dx = x1 - x0;
+    let ystep = if y1 < y0 { -1 } else { 1 };
+    let dy = (y1 - y0).abs();
+    let x_major = dx >= dy;
+    let (major, minor) = if x_major { (dx, dy) } else { (dy, dx) };
+    let mut err = major - 2 * minor;
+    let (mut x, mut y) = (x0, y0);
+    for _ in 0..=major {
+        // Both ends are inside and the walk stays between them: the casts are exact.
+        img.put_pixel(x as u32, y as u32, color);
+        let minor_step = err < 0;
+        err += -2 * minor + if minor_step { 2 * major } else { 0 };
+        if x_major {
+            x += 1;
+            if minor_step {
+                y += ystep;
+            }
+        } else {
+            y += ystep;
+            if minor_step {
+                x += 1;
+            }
         }
     }
 }
@@ -275,9 +322,10 @@ pub fn draw_text(img: &mut RgbImage, origin: [f32; 2], text: &str, color: Rgb<u8
     }
 }
 
-/// Rounds a point to its pixel, as OpenCV's conversion to integer points does.
+/// Rounds a point to its pixel, as OpenCV's conversion to integer points does (`cvRound`:
+/// halves to even).
 fn round_point(p: [f32; 2]) -> [f32; 2] {
-    [p[0].round(), p[1].round()]
+    [p[0].round_ties_even(), p[1].round_ties_even()]
 }
 
 /// Draws one marker as `cv::aruco::drawDetectedMarkers` does: the four sides, a square of
