@@ -4,7 +4,7 @@
 //! without `detectInvertedMarker`; and for every marker OpenCV's detector found, the id, rotation,
 //! inversion, corrected corners and confidence from the detector's own candidate.
 
-mod common;
+use crate::common;
 
 use common::random_images;
 use image::GrayImage;

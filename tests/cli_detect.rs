@@ -6,7 +6,7 @@
 // left out of the wasm32-wasip1 suite (README, "Targets and their tests").
 #![cfg(not(target_os = "wasi"))]
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,7 @@
 // left out of the wasm32-wasip1 suite (README, "Targets and their tests").
 #![cfg(not(target_os = "wasi"))]
 
-mod common;
+use crate::common;
 
 use image::GrayImage;
 use seamark::preprocess as pp;

@@ -4,7 +4,7 @@
 // left out of the wasm32-wasip1 suite (README, "Targets and their tests").
 #![cfg(not(target_os = "wasi"))]
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Output;

@@ -1,7 +1,7 @@
 //! `find_contours` against OpenCV 4.14's `findContours(RETR_LIST, CHAIN_APPROX_NONE)` on every
 //! input of golden/contours.json: same number of contours, same point sequences, same order.
 
-mod common;
+use crate::common;
 
 use common::binary_inputs::{InputBuilder, InputSpec, first_bad_block, points_text, serialise};
 use seamark::Point;

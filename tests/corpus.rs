@@ -1,7 +1,7 @@
 //! The fixture corpus itself: manifest, goldens and the random-image generator agree with what
 //! the oracle wrote.
 
-mod common;
+use crate::common;
 
 use common::random_images;
 use std::collections::BTreeMap;

@@ -2,7 +2,7 @@
 //! every format (JPEG through seamark's libjpeg-turbo-exact decoder), EXIF orientation and metadata, and
 //! decoding errors instead of panics on bad bytes.
 
-mod common;
+use crate::common;
 
 use seamark::decode::{self, Format, apply_orientation, decode};
 

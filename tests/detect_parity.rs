@@ -3,7 +3,7 @@
 //! paper's three pre-processing methods: the same ids in the same order, corners bit-identical
 //! (within 1e-3 px where cornerSubPix refines them), the same rejected candidates.
 
-mod common;
+use crate::common;
 
 use seamark::{Detection, Detector, DetectorParameters, Method, PredefinedDictionary, Select};
 use serde::Deserialize;

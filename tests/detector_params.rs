@@ -1,7 +1,7 @@
 //! DetectorParameters files written by OpenCV's `writeDetectorParameters` (YAML and JSON, plain
 //! and named) are read back with the values OpenCV wrote.
 
-mod common;
+use crate::common;
 
 use seamark::DetectorParameters;
 use std::collections::BTreeMap;

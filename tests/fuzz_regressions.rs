@@ -2,7 +2,7 @@
 //! each file under `tests/fixtures/fuzz/TARGET/` goes through what that fuzz target calls and must
 //! give a result or an error, never a panic; where the right result is known, it is checked too.
 
-mod common;
+use crate::common;
 
 use seamark::decode::Read;
 use seamark::io::jpeg;

@@ -3,7 +3,7 @@
 //! pattern; and the round trip: the plate seen from the front, in front of its dark enclosure,
 //! decodes as its id (normal detection would see nothing: the marker is inverted).
 
-mod common;
+use crate::common;
 
 use seamark::generate::mesh::{check_solid, parse_stl_binary, stl_binary, threemf_model};
 use seamark::generate::preview::{View, render};

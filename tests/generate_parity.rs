@@ -3,7 +3,7 @@
 //! predefined dictionary × six ids × border widths 1–4 × 21 sides, byte for byte (64 bits of
 //! each image's sha256), and the same refusals.
 
-mod common;
+use crate::common;
 
 use seamark::PredefinedDictionary;
 use seamark::generate::marker_image;

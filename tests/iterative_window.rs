@@ -5,7 +5,7 @@
 //! the whole swept image, for parameter sets that change the windows and the stages after the
 //! contours.
 
-mod common;
+use crate::common;
 
 use seamark::preprocess::inverse_threshold_blur;
 use seamark::{

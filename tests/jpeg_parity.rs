@@ -9,7 +9,7 @@
 //!   arithmetic-coded, 12-bit and lossless files are refused with a clear error;
 //! * PNGs of every colour type, bit depth and gamma chunk through both reads.
 
-mod common;
+use crate::common;
 
 use seamark::decode::{DecodeParams, Read, decode_with};
 use seamark::io::jpeg;

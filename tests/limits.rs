@@ -2,7 +2,7 @@
 //! in a few bytes (a decompression bomb) is a clear error in every format, the pixel limit is
 //! exact and configurable, and y4m streams obey the same limit.
 
-mod common;
+use crate::common;
 
 use seamark::decode::{DecodeParams, decode_with};
 use seamark::io::limits::DEFAULT_MAX_PIXELS;

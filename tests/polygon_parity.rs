@@ -1,7 +1,7 @@
 //! `approx_poly_dp`, `is_contour_convex`, `arc_length` and `point_polygon_test` against OpenCV
 //! 4.14 (golden/contours.json `approx`, golden/polygon.json).
 
-mod common;
+use crate::common;
 
 use common::binary_inputs::{InputBuilder, InputSpec, first_bad_block, points_text, serialise};
 use seamark::contours::{ContourFinder, Contours};

@@ -7,7 +7,7 @@
 //! same measures); projected and undistorted points within 1e-6 px. Every case is checked; the
 //! worst differences are printed (`cargo test --test pose_parity -- --nocapture`).
 
-mod common;
+use crate::common;
 
 use seamark::pose::rotation::{
     Mat3, matrix_to_rodrigues, rodrigues_to_matrix, rodrigues_to_matrix_with_jacobian,

@@ -2,7 +2,7 @@
 //! image and on every random image, over the spread of parameters the oracle recorded
 //! (tools/oracle/seamark_oracle/preprocess.py; format in tests/fixtures/README.md).
 
-mod common;
+use crate::common;
 
 use common::random_images;
 use image::GrayImage;

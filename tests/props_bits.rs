@@ -4,7 +4,7 @@
 //! dictionary's correction capacity `int(maxCorrectionBits · errorCorrectionRate)` are corrected
 //! and one more is not; inverted markers decode only with `detectInvertedMarker`.
 
-mod common;
+use crate::common;
 
 use common::random_images::splitmix64;
 use image::GrayImage;

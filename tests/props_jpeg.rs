@@ -3,7 +3,7 @@
 //! reads and the BGR read return an image or an error. `seamark::decode` also guards its
 //! decoders with `catch_unwind`; these call the decoder directly, so a panic fails them.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use seamark::io::jpeg::{Read, decode_bgr, decode_gray, info};

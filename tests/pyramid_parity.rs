@@ -3,8 +3,8 @@
 //! levels of `cv::buildPyramid`, on the gray fixtures and the 240 random images; and the Aruco3
 //! segmentation size.
 
-mod common;
-mod refine_common;
+use crate::common;
+use crate::refine_common;
 
 use refine_common::{Images, Loader, hex_pixels};
 use seamark::pyramid::{aruco3_plan, build_pyramid, pyr_down, resize_linear};

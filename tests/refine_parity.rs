@@ -2,8 +2,8 @@
 //! `cv::cornerSubPix`, the ArUco window rule, `_refineCandidateLines` (CORNER_REFINE_CONTOUR), and
 //! the detector's SUBPIX step end to end.
 
-mod common;
-mod refine_common;
+use crate::common;
+use crate::refine_common;
 
 use refine_common::{Images, Loader, chain_decode};
 use seamark::refine::{

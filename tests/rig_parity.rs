@@ -8,7 +8,7 @@
 //! the used markers identical. Rendered cases also run seamark's own detector on the PNG first
 //! (its detections must equal OpenCV's exactly), and through `seamark detect --rig`.
 
-mod common;
+use crate::common;
 
 use seamark::pose::{parse_rig_file, rig_pose};
 use seamark::{Detector, DetectorParameters, PredefinedDictionary};

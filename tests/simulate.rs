@@ -2,7 +2,7 @@
 //! follows the rendered geometry under any pose, sets are deterministic per seed, and the camera
 //! file reads back.
 
-mod common;
+use crate::common;
 
 use image::{GrayImage, RgbImage};
 use proptest::prelude::*;

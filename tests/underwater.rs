@@ -3,7 +3,7 @@
 //! images, and on simulated underwater scenes no false marker and at least the markers of the
 //! paper's best method.
 
-mod common;
+use crate::common;
 
 use image::GrayImage;
 use seamark::simulate::{Simulation, SimulationOptions};

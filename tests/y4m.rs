@@ -3,7 +3,7 @@
 //! by ffmpeg's own yuv4mpegpipe muxer (tests/fixtures/y4m/, see the README there), and seeking
 //! to a frame of a file.
 
-mod common;
+use crate::common;
 
 use common::random_images::splitmix64;
 use image::GrayImage;
