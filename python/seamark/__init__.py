@@ -242,6 +242,11 @@ def detect_files(
     d = globals()["dictionary"](dictionary)
     p = _parameters(parameters, inverted)
     ps = [os.fspath(x) for x in paths]
+    for p_ in ps:
+        if os.path.isdir(p_):
+            raise SeamarkError(
+                f"{p_}: a directory; pass its files (e.g. sorted(pathlib.Path(d).glob('*.png')))"
+            )
     if frames is not None:
         a, b = frames
         frames = (int(a), None if b is None else int(b))

@@ -43,16 +43,18 @@ def _is_video(path: str) -> bool:
 
 
 def _frame_count(path: str) -> int:
-    reader = seamark.Y4mReader(path)
-    return reader.skip(2**63 - 1)
+    # From the file's size (bare frame headers, as ffmpeg writes): never below the true count,
+    # and the last range is open, so every frame lands in exactly one task.
+    return seamark.Y4mReader(path).frame_count_estimate()
 
 
 def tasks(
     inputs: Iterable[Any], files_per_task: int = 8, frames_per_task: Optional[int] = None
 ) -> List[Task]:
     """The task list :func:`detect` maps: consecutive stills in groups of ``files_per_task``;
-    each video whole, or in ranges of ``frames_per_task`` frames (its frames are counted here,
-    by reading the file's frame headers)."""
+    each video whole, or in ranges of ``frames_per_task`` frames (counted here from the file's
+    size, without reading it; the last range is open-ended, so no frame is lost if the count is
+    off)."""
     if files_per_task < 1:
         raise ValueError(f"files_per_task must be at least 1, got {files_per_task}")
     if frames_per_task is not None and frames_per_task < 1:

@@ -785,8 +785,17 @@ impl PyY4mReader {
         h.frame_time(1).filter(|t| *t > 0.0).map(|t| 1.0 / t)
     }
 
-    /// Skips `n` frames without decoding them; returns how many were skipped.
+    /// Skips `n` frames without decoding them (seeking over them when the frame headers allow
+    /// it); returns how many were skipped (fewer at the end of the video).
     fn skip(&mut self, n: u64) -> PyResult<u64> {
+        let start = self.reader.next_index();
+        if self
+            .reader
+            .seek_to_frame(start.saturating_add(n))
+            .map_err(err)?
+        {
+            return Ok(n);
+        }
         let mut k = 0;
         while k < n {
             match self.reader.skip_frame().map_err(err)? {
@@ -795,6 +804,12 @@ impl PyY4mReader {
             }
         }
         Ok(k)
+    }
+
+    /// The number of frames if every frame header is a bare `FRAME` (as ffmpeg writes them):
+    /// from the file's size, without reading it; never below the true count.
+    fn frame_count_estimate(&mut self) -> PyResult<u64> {
+        self.reader.frame_count_estimate().map_err(err)
     }
 
     fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
@@ -968,6 +983,12 @@ fn video_records(
         Err(e) => return fail(e.to_string()),
     };
     let mut out = Vec::new();
+    // Straight to the first frame when the frame headers allow it; else by reading.
+    if first > 0
+        && let Err(e) = reader.seek_to_frame(first)
+    {
+        return fail(e.to_string());
+    }
     while reader.next_index() < first {
         match reader.skip_frame() {
             Ok(Some(_)) => {}

@@ -206,10 +206,13 @@ def test_y4m_reader_gives_every_frame():
     assert [f[0] for f in frames] == list(range(len(frames))) and len(frames) == 16
     assert all(f[2].shape == (240, 320) and f[2].dtype == np.uint8 for f in frames)
     assert frames[3][1] == pytest.approx(3 / 15)
+    assert seamark.Y4mReader(path).frame_count_estimate() == 16
     r2 = seamark.Y4mReader(path)
     assert r2.skip(5) == 5
     idx, _, luma = next(r2)
     assert idx == 5 and np.array_equal(luma, frames[5][2])
+    end = seamark.Y4mReader(path)
+    assert end.skip(100) == 16 and list(end) == []
     with pytest.raises(seamark.SeamarkError):
         seamark.Y4mReader(REPO / "samples" / "truth.json")
 
@@ -252,6 +255,8 @@ def test_detect_files_gives_the_clis_records(tmp_path):
     finally:
         os.chdir(cwd)
     assert sum(len(r["markers"]) for r in allf) > 0
+    with pytest.raises(seamark.SeamarkError, match="a directory"):
+        seamark.detect_files([REPO / "samples"], 0)
     with pytest.raises(seamark.SeamarkError, match="jobs"):
         seamark.detect_files([], 0, jobs=0)
     with pytest.raises(seamark.SeamarkError, match="reversed"):
