@@ -142,7 +142,8 @@ class GridBoard:
         self._separation = float(markerSeparation)
         self._dictionary = dictionary
         self._first = first
-        # Validates the geometry and the ids against the dictionary now, as OpenCV does.
+        # The geometry and the ids are checked against the dictionary here, so that a bad board
+        # fails where it is made.
         self._points = _seamark.grid_board_object_points(
             dictionary, nx, ny, self._length, self._separation, first
         )

@@ -612,8 +612,7 @@ fn grid_board_object_points(
         separation,
         first_id,
     };
-    let _ = &dictionary.inner;
-    let rig = board.rig().map_err(err)?;
+    let rig = board.rig_in(&dictionary.inner).map_err(err)?;
     Ok(rig.markers().iter().map(|m| (m.id, m.corners)).collect())
 }
 

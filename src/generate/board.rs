@@ -67,7 +67,7 @@ impl GridBoard {
     }
 
     /// The rig, checked against the dictionary: every id must be one of its markers.
-    fn rig_in(&self, dict: &Dictionary) -> Result<Rig, Error> {
+    pub fn rig_in(&self, dict: &Dictionary) -> Result<Rig, Error> {
         let rig = self.rig()?;
         let last = u64::from(self.first_id) + self.count() - 1;
         if last >= dict.len() as u64 {
