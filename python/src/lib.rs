@@ -578,7 +578,7 @@ fn grid_board_image<'py>(
         separation,
         first_id,
     };
-    let dict = dictionary.inner.clone();
+    let dict = Arc::clone(&dictionary.inner);
     let img = py
         .detach(|| {
             seamark::generate::board::board_image(
@@ -681,10 +681,9 @@ fn draw_detected_markers(
             view[[y, x, 1]] = p[1];
             view[[y, x, 2]] = p[0];
         } else {
-            // A one-channel image takes the scalar's first (blue) value, as OpenCV draws.
-            if p[0] != p[1] || p[1] != p[2] || view[[y, x]] != p[0] {
-                view[[y, x]] = p[2];
-            }
+            // A one-channel image takes the scalar's first (blue) value, as OpenCV draws it; an
+            // undrawn pixel is (v, v, v) and gets v back.
+            view[[y, x]] = p[2];
         }
     }
     Ok(())
