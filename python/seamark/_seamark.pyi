@@ -123,7 +123,7 @@ def grid_board_image(
     border_bits: int,
 ) -> _U8: ...
 def grid_board_object_points(
-    dictionary: Dictionary, markers_x: int, markers_y: int, marker_length: float, separation: float, first_id: int
+    markers_x: int, markers_y: int, marker_length: float, separation: float, first_id: int
 ) -> List[Tuple[int, List[List[float]]]]: ...
 def draw_detected_markers(
     image: _U8,

@@ -142,10 +142,10 @@ class GridBoard:
         self._separation = float(markerSeparation)
         self._dictionary = dictionary
         self._first = first
-        # The geometry and the ids are checked against the dictionary here, so that a bad board
-        # fails where it is made.
+        # The geometry is checked here; the ids against the dictionary when the board is drawn
+        # (generateImage), where OpenCV checks them.
         self._points = _seamark.grid_board_object_points(
-            dictionary, nx, ny, self._length, self._separation, first
+            nx, ny, self._length, self._separation, first
         )
 
     def getGridSize(self) -> Tuple[int, int]:

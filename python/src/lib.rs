@@ -595,10 +595,10 @@ fn grid_board_image<'py>(
 }
 
 /// The board's rig: each marker's id and its four corners in board coordinates (z = 0),
-/// `cv2.aruco.GridBoard.getObjPoints()` order.
+/// `cv2.aruco.GridBoard.getObjPoints()` order. As OpenCV's `GridBoard`, the ids are not checked
+/// against a dictionary here (drawing the board checks them).
 #[pyfunction]
 fn grid_board_object_points(
-    dictionary: &PyDictionary,
     markers_x: u32,
     markers_y: u32,
     marker_length: f64,
@@ -612,7 +612,7 @@ fn grid_board_object_points(
         separation,
         first_id,
     };
-    let rig = board.rig_in(&dictionary.inner).map_err(err)?;
+    let rig = board.rig().map_err(err)?;
     Ok(rig.markers().iter().map(|m| (m.id, m.corners)).collect())
 }
 

@@ -81,8 +81,9 @@ def test_bad_images_raise_clear_errors():
         aruco.generateImageMarker(aruco.getPredefinedDictionary(0), 50, 100)
     with pytest.raises(OSError):
         seamark.imread(FIXTURES / "no-such-file.png")
+    board = aruco.GridBoard((4, 3), 0.04, 0.01, aruco.getPredefinedDictionary(0), np.arange(40, 52))
     with pytest.raises(seamark.SeamarkError, match="needs ids up to 51"):
-        aruco.GridBoard((4, 3), 0.04, 0.01, aruco.getPredefinedDictionary(0), np.arange(40, 52))
+        board.generateImage((500, 400))
 
 
 def test_detector_parameters_have_opencvs_names_types_and_checks():
