@@ -476,6 +476,19 @@ fn read_still(path: &Path) -> PyResult<GrayImage> {
 // ---------------------------------------------------------------------------------------------
 // Pre-processing
 
+/// Reads `image` as a gray image, runs `operation` on it with the GIL released, and returns the
+/// result as a new array: the shape of every pre-processing call.
+fn gray_operation<'py>(
+    py: Python<'py>,
+    image: PyReadonlyArrayDyn<'py, u8>,
+    operation: impl Send + FnOnce(GrayImage) -> PyResult<GrayImage>,
+) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let gray = gray_of(&image)?;
+    drop(image);
+    let out = py.detach(|| operation(gray))?;
+    Ok(gray_to_array(py, out))
+}
+
 /// `cv2.createCLAHE(clipLimit, tileGridSize).apply(image)`.
 #[pyfunction]
 #[pyo3(signature = (image, clip_limit=40.0, tile_grid_size=(8, 8)))]
@@ -485,17 +498,14 @@ fn clahe<'py>(
     clip_limit: f64,
     tile_grid_size: (u32, u32),
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let gray = gray_of(&image)?;
-    drop(image);
     let params = seamark::preprocess::ClaheParams {
         clip_limit,
         tiles_x: tile_grid_size.0,
         tiles_y: tile_grid_size.1,
     };
-    let out = py
-        .detach(|| seamark::preprocess::clahe(&gray, &params))
-        .map_err(err)?;
-    Ok(gray_to_array(py, out))
+    gray_operation(py, image, |gray| {
+        seamark::preprocess::clahe(&gray, &params).map_err(err)
+    })
 }
 
 /// The CLAHE method's image: CLAHE (clip 2, 8×8 tiles), invert, min/max normalise, 3×3 box blur.
@@ -504,12 +514,9 @@ fn preprocess_clahe<'py>(
     py: Python<'py>,
     image: PyReadonlyArrayDyn<'py, u8>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let gray = gray_of(&image)?;
-    drop(image);
-    let out = py
-        .detach(|| method_clahe(&gray, &MethodClaheParams::default()))
-        .map_err(err)?;
-    Ok(gray_to_array(py, out))
+    gray_operation(py, image, |gray| {
+        method_clahe(&gray, &MethodClaheParams::default()).map_err(err)
+    })
 }
 
 /// The normalisation method's image: min/max normalise to 0..255, invert.
@@ -518,10 +525,10 @@ fn preprocess_normalize<'py>(
     py: Python<'py>,
     image: PyReadonlyArrayDyn<'py, u8>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let mut gray = gray_of(&image)?;
-    drop(image);
-    py.detach(|| seamark::preprocess::methods::method_normalize_in_place(&mut gray));
-    Ok(gray_to_array(py, gray))
+    gray_operation(py, image, |mut gray| {
+        seamark::preprocess::methods::method_normalize_in_place(&mut gray);
+        Ok(gray)
+    })
 }
 
 /// One image of the iterative method: inverse binary threshold at `t`, 3×3 box blur.
@@ -531,10 +538,7 @@ fn preprocess_threshold<'py>(
     image: PyReadonlyArrayDyn<'py, u8>,
     t: u8,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let gray = gray_of(&image)?;
-    drop(image);
-    let out = py.detach(|| inverse_threshold_blur(&gray, t));
-    Ok(gray_to_array(py, out))
+    gray_operation(py, image, |gray| Ok(inverse_threshold_blur(&gray, t)))
 }
 
 // ---------------------------------------------------------------------------------------------
