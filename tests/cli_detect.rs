@@ -338,29 +338,8 @@ fn y4m_frames_give_the_same_markers_as_stills() {
     let dir = temp_dir("stills");
     let n = clip_frames_as_stills(&dir);
     assert_eq!(n, 16);
-    let args = |p: &str| {
-        vec![
-            "detect",
-            "--dict",
-            "4x4_50",
-            "--method",
-            "iterative",
-            "-q",
-            p,
-        ]
-        .into_iter()
-        .map(String::from)
-        .collect::<Vec<_>>()
-    };
-    let run = |a: Vec<String>| {
-        common::seamark_cli()
-            .args(a)
-            .current_dir(common::root())
-            .output()
-            .unwrap()
-    };
-    let video = records(&run(args("samples/clip.y4m")));
-    let stills = records(&run(args(dir.to_str().unwrap())));
+    let video = records(&seamark(&iterative_args(&["samples/clip.y4m"])));
+    let stills = records(&seamark(&iterative_args(&[dir.to_str().unwrap()])));
     assert_eq!(video.len(), 16);
     assert_eq!(stills.len(), 16);
     let mut total = 0;
@@ -381,17 +360,7 @@ fn y4m_frames_give_the_same_markers_as_stills() {
     // The same stream from standard input, every 4th frame.
     let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
     let mut child = common::seamark_cli()
-        .args([
-            "detect",
-            "--dict",
-            "4x4_50",
-            "--method",
-            "iterative",
-            "--every",
-            "4",
-            "-q",
-            "-",
-        ])
+        .args(iterative_args(&["--every", "4", "-"]))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
@@ -431,15 +400,7 @@ fn csv_annotations_summary_and_jobs() {
     let dir = temp_dir("outputs");
     let ann = dir.join("annotated");
     let summary = dir.join("summary.json");
-    let jsonl = seamark(&[
-        "detect",
-        "--dict",
-        "4x4_50",
-        "--method",
-        "iterative",
-        "-q",
-        "--jobs",
-        "2",
+    let jsonl = detect_iterative(&[
         "--annotate",
         ann.to_str().unwrap(),
         "--summary-json",
@@ -454,17 +415,7 @@ fn csv_annotations_summary_and_jobs() {
         .map(|v| v["markers"].as_array().unwrap().len())
         .sum();
     // CSV: a header, then one row per marker.
-    let csv = seamark(&[
-        "detect",
-        "--dict",
-        "4x4_50",
-        "--method",
-        "iterative",
-        "-q",
-        "--format",
-        "csv",
-        "samples/",
-    ]);
+    let csv = seamark(&iterative_args(&["--format", "csv", "samples/"]));
     let text = String::from_utf8(csv.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(
@@ -538,17 +489,7 @@ fn csv_annotations_summary_and_jobs() {
         .collect();
     assert_eq!(per_id.len(), ids.len());
     // --jobs 1 and 2 give the same records in the same order.
-    let one = seamark(&[
-        "detect",
-        "--dict",
-        "4x4_50",
-        "--method",
-        "iterative",
-        "-q",
-        "--jobs",
-        "1",
-        "samples/",
-    ]);
+    let one = seamark(&iterative_args(&["--jobs", "1", "samples/"]));
     assert_eq!(without_elapsed(&one), without_elapsed(&jsonl));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1051,20 +992,17 @@ fn max_pixels_refuses_bombs_and_big_frames_before_decoding() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `detect --dict 4x4_50 --method iterative -q`, then `args`: the samples' sweep most tests here
+/// run.
+fn iterative_args<'a>(args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = vec!["detect", "--dict", "4x4_50", "--method", "iterative", "-q"];
+    all.extend_from_slice(args);
+    all
+}
+
 /// `seamark detect --dict 4x4_50 --method iterative -q --jobs 2`, then `args`.
 fn detect_iterative(args: &[&str]) -> Output {
-    let mut all = vec![
-        "detect",
-        "--dict",
-        "4x4_50",
-        "--method",
-        "iterative",
-        "-q",
-        "--jobs",
-        "2",
-    ];
-    all.extend_from_slice(args);
-    seamark(&all)
+    seamark(&iterative_args(&[&["--jobs", "2"], args].concat()))
 }
 
 #[test]
@@ -1180,17 +1118,7 @@ fn frames_select_a_range_and_ranges_of_a_job_array_reunite() {
     // Standard input, read through to the range.
     let clip = std::fs::read(common::root().join("samples/clip.y4m")).unwrap();
     let mut child = common::seamark_cli()
-        .args([
-            "detect",
-            "--dict",
-            "4x4_50",
-            "--method",
-            "iterative",
-            "-q",
-            "--frames",
-            "10..12",
-            "-",
-        ])
+        .args(iterative_args(&["--frames", "10..12", "-"]))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
