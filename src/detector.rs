@@ -153,12 +153,9 @@ impl Detector {
     pub fn detect(&self, gray: &GrayImage) -> Result<Detection, Error> {
         match self.method {
             Method::None => self.detect_markers(gray),
-            Method::Clahe => {
-                let pre =
-                    preprocess::method_clahe(gray, &preprocess::MethodClaheParams::default())?;
-                self.detect_markers(&pre)
-            }
-            Method::Normalize => self.detect_markers(&preprocess::method_normalize(gray)),
+            // These two replace the image: on a copy (small beside the detection), so that one
+            // place spells out each method.
+            Method::Clahe | Method::Normalize => self.detect_owned(gray.clone()),
             Method::Iterative => Ok(self.detect_iterative(gray)?.detection),
             Method::Underwater => Ok(self.detect_underwater(gray)?.detection),
         }
@@ -181,7 +178,7 @@ impl Detector {
                 preprocess::method_normalize_in_place(&mut gray);
                 self.detect_markers(&gray)
             }
-            _ => self.detect(&gray),
+            Method::None | Method::Iterative | Method::Underwater => self.detect(&gray),
         }
     }
 

@@ -128,11 +128,6 @@ pub(crate) fn map_pixels(image: &GrayImage, f: impl Fn(u8) -> u8) -> GrayImage {
     image_from_vec(image.width(), image.height(), out)
 }
 
-/// Applies a 256-entry look-up table to every pixel.
-pub(crate) fn apply_lut(image: &GrayImage, lut: &[u8; 256]) -> GrayImage {
-    map_pixels(image, |v| lut[usize::from(v)])
-}
-
 /// How a filter reads pixels outside the image (OpenCV's `BorderTypes`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Border {

@@ -146,18 +146,11 @@ pub(crate) fn apply_monotone_lut(
     smin: u8,
     smax: u8,
 ) -> GrayImage {
-    if let Some(f) = affine_form(lut, smin, smax) {
-        return super::map_pixels(image, |v| f.apply(u16::from(v.wrapping_sub(smin))));
-    }
-    // A decreasing table (normalise then invert): the form of its complement, complemented.
-    let mut complement = *lut;
-    for c in complement.iter_mut() {
-        *c = 255 - *c;
-    }
-    if let Some(f) = affine_form(&complement, smin, smax) {
-        return super::map_pixels(image, |v| 255 - f.apply(u16::from(v.wrapping_sub(smin))));
-    }
-    super::apply_lut(image, lut)
+    // A copy then the in-place pass: one place chooses the table's form (a frame copy is small
+    // beside the detection that follows).
+    let mut out = image.clone();
+    apply_monotone_lut_in_place(&mut out, lut, smin, smax);
+    out
 }
 
 /// [`apply_monotone_lut`] on pixels in place (the same bytes, no second frame buffer).
@@ -168,6 +161,7 @@ pub(crate) fn apply_monotone_lut_in_place(pixels: &mut [u8], lut: &[u8; 256], sm
         }
         return;
     }
+    // A decreasing table (normalise then invert): the form of its complement, complemented.
     let mut complement = *lut;
     for c in complement.iter_mut() {
         *c = 255 - *c;
