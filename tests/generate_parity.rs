@@ -173,22 +173,24 @@ struct BoardCase {
     markers_y: u32,
     marker_length: f64,
     separation: f64,
-    first_id: u32,
+    /// boards.json: ids `first_id, first_id + 1, …`.
+    first_id: Option<u32>,
+    /// board_ids.json: the ids, row by row.
+    ids: Option<Vec<u32>>,
     margin: u32,
     border_bits: u32,
     /// Per height, per width: the image's hash, or `None` where OpenCV refused.
     sha256_64: Vec<Vec<Option<String>>>,
 }
 
-/// `seamark::generate::board_image` against `cv2.aruco.GridBoard(...).generateImage` (oracle stage
-/// `boards` → golden/boards.json): every dictionary × two boards × widths × heights × margins ×
-/// border widths; the same bytes where OpenCV draws, an error where it refuses.
-#[test]
-fn board_images_are_opencvs_byte_for_byte() {
-    use seamark::generate::{GridBoard, board_image};
-    let path = common::root().join("tests/fixtures/golden/boards.json");
-    let text = std::fs::read_to_string(&path).expect("tests/fixtures/golden/boards.json");
-    let g: BoardGolden = serde_json::from_str(&text).expect("boards.json");
+/// Draws every case of a board golden with seamark and compares: the same bytes where OpenCV
+/// draws, an error where it refuses. Returns the drawn and refused counts (checked against the
+/// file's) and the dictionaries seen.
+fn check_board_golden(file: &str) -> (usize, usize, usize) {
+    use seamark::generate::{GridBoard, board_image, board_image_with_ids};
+    let path = common::root().join("tests/fixtures/golden").join(file);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let g: BoardGolden = serde_json::from_str(&text).expect(file);
     let (mut drawn, mut refused) = (0, 0);
     let mut dictionaries = std::collections::BTreeSet::new();
     let mut bad = Vec::new();
@@ -202,21 +204,30 @@ fn board_images_are_opencvs_byte_for_byte() {
             markers_y: c.markers_y,
             marker_length: c.marker_length,
             separation: c.separation,
-            first_id: c.first_id,
+            first_id: c.first_id.unwrap_or(0),
+        };
+        let ids = match (&c.ids, c.first_id) {
+            (Some(ids), None) => format!("ids {ids:?}"),
+            (None, Some(first)) => format!("from {first}"),
+            _ => panic!("{file}: a case has either first_id or ids"),
         };
         assert_eq!(c.sha256_64.len(), g.heights.len());
         for (&h, row) in g.heights.iter().zip(&c.sha256_64) {
             assert_eq!(row.len(), g.widths.len());
             for (&w, want) in g.widths.iter().zip(row) {
-                let ours = board_image(dict, &board, w, h, c.margin, c.border_bits);
+                let ours = match &c.ids {
+                    Some(ids) => {
+                        board_image_with_ids(dict, &board, ids, w, h, c.margin, c.border_bits)
+                    }
+                    None => board_image(dict, &board, w, h, c.margin, c.border_bits),
+                };
                 let what = format!(
-                    "{} {}x{} L {} S {} from {} at {w}x{h} margin {} border {}",
+                    "{} {}x{} L {} S {} {ids} at {w}x{h} margin {} border {}",
                     c.dictionary,
                     c.markers_x,
                     c.markers_y,
                     c.marker_length,
                     c.separation,
-                    c.first_id,
                     c.margin,
                     c.border_bits
                 );
@@ -237,16 +248,38 @@ fn board_images_are_opencvs_byte_for_byte() {
     }
     assert!(
         bad.is_empty(),
-        "{} cases differ from OpenCV; first: {:#?}",
+        "{file}: {} cases differ from OpenCV; first: {:#?}",
         bad.len(),
         &bad[..bad.len().min(10)]
     );
-    assert_eq!((drawn, refused), (g.drawn, g.refused));
+    assert_eq!((drawn, refused), (g.drawn, g.refused), "{file}");
+    (drawn, refused, dictionaries.len())
+}
+
+/// `seamark::generate::board_image` against `cv2.aruco.GridBoard(...).generateImage` (oracle stage
+/// `boards` → golden/boards.json): every dictionary × two boards × widths × heights × margins ×
+/// border widths; the same bytes where OpenCV draws, an error where it refuses.
+#[test]
+fn board_images_are_opencvs_byte_for_byte() {
+    let (drawn, refused, dictionaries) = check_board_golden("boards.json");
     assert!(
         drawn >= 4_000 && refused >= 1_000,
         "{drawn} drawn, {refused} refused"
     );
-    assert_eq!(dictionaries.len(), PredefinedDictionary::ALL.len());
+    assert_eq!(dictionaries, PredefinedDictionary::ALL.len());
+}
+
+/// `seamark::generate::board_image_with_ids` against `cv2.aruco.GridBoard(..., ids)` (oracle
+/// stage `boards` → golden/board_ids.json): per dictionary a board of random ids, one with an id
+/// repeated, and one with an id past the dictionary (refused), at every width × height.
+#[test]
+fn boards_of_listed_ids_are_opencvs_byte_for_byte() {
+    let (drawn, refused, dictionaries) = check_board_golden("board_ids.json");
+    assert!(
+        drawn >= 500 && refused >= 660,
+        "{drawn} drawn, {refused} refused"
+    );
+    assert_eq!(dictionaries, PredefinedDictionary::ALL.len());
 }
 
 /// A board generated at a proportional size is detected whole: every marker with its id, at the

@@ -117,7 +117,7 @@ def grid_board_image(
     markers_y: int,
     marker_length: float,
     separation: float,
-    first_id: int,
+    ids: Sequence[int],
     size: Tuple[int, int],
     margin: int,
     border_bits: int,

@@ -9,8 +9,7 @@ lossless images; the test suite checks it against OpenCV 4.14 on every fixture):
     corners, ids, rejected = detector.detectMarkers(gray)
 
 What ``cv2.aruco`` has and this module has not: ``refineDetectedMarkers``, ChArUco and
-diamonds, ``CORNER_REFINE_APRILTAG``, boards other than ``GridBoard`` (and ``GridBoard`` only
-with consecutive ids). ``drawDetectedMarkers`` draws OpenCV's outlines pixel for pixel, in
+diamonds, ``CORNER_REFINE_APRILTAG``, boards other than ``GridBoard``. ``drawDetectedMarkers`` draws OpenCV's outlines pixel for pixel, in
 OpenCV's colours, but the first corner's square without anti-aliasing and the ids in seamark's
 bitmap font (not OpenCV's Hershey font).
 """
@@ -110,8 +109,9 @@ def generateImageMarker(
 
 
 class GridBoard:
-    """``cv2.aruco.GridBoard(size, markerLength, markerSeparation, dictionary, ids)``; ids must
-    be consecutive, row by row from the top-left (OpenCV's default ``0, 1, …``)."""
+    """``cv2.aruco.GridBoard(size, markerLength, markerSeparation, dictionary, ids)``: ``ids``
+    row by row from the top-left, OpenCV's default ``0, 1, …``; any ids, repeated ones too, as
+    OpenCV (they are checked against the dictionary when the board is drawn, as OpenCV does)."""
 
     def __init__(
         self,
@@ -125,28 +125,25 @@ class GridBoard:
         if nx <= 0 or ny <= 0:
             raise _seamark.SeamarkError(f"GridBoard: size must be positive, got {tuple(size)}")
         if ids is None:
-            first = 0
+            listed = np.arange(nx * ny, dtype=np.int32)
         else:
-            a = np.asarray(ids).ravel().astype(np.int64)
-            if len(a) != nx * ny:
+            listed = np.asarray(ids).ravel().astype(np.int32)
+            if len(listed) != nx * ny:
                 raise _seamark.SeamarkError(
-                    f"GridBoard: {len(a)} ids for a {nx}×{ny} board ({nx * ny} markers)"
-                )
-            first = int(a[0])
-            if not np.array_equal(a, np.arange(first, first + len(a))):
-                raise NotImplementedError(
-                    "seamark's GridBoard takes consecutive ids (first, first + 1, …) only"
+                    f"GridBoard: {len(listed)} ids for a {nx}×{ny} board ({nx * ny} markers)"
                 )
         self._size = (nx, ny)
         self._length = float(markerLength)
         self._separation = float(markerSeparation)
         self._dictionary = dictionary
-        self._first = first
-        # The geometry is checked here; the ids against the dictionary when the board is drawn
-        # (generateImage), where OpenCV checks them.
-        self._points = _seamark.grid_board_object_points(
-            nx, ny, self._length, self._separation, first
-        )
+        self._ids = listed
+        # The geometry, checked here (the ids do not change it).
+        self._corners = [
+            c
+            for _, c in _seamark.grid_board_object_points(
+                nx, ny, self._length, self._separation, 0
+            )
+        ]
 
     def getGridSize(self) -> Tuple[int, int]:
         return self._size
@@ -162,11 +159,11 @@ class GridBoard:
 
     def getIds(self) -> np.ndarray:
         """The ids, (N,) int32 as OpenCV returns them."""
-        return np.array([i for i, _ in self._points], dtype=np.int32)
+        return self._ids.copy()
 
     def getObjPoints(self) -> Tuple[np.ndarray, ...]:
         """Each marker's corners (4, 3) float32 in board coordinates, OpenCV's order."""
-        return tuple(np.array(c, dtype=np.float32) for _, c in self._points)
+        return tuple(np.array(c, dtype=np.float32) for c in self._corners)
 
     def generateImage(
         self, outSize: Sequence[int], img: Any = None, marginSize: int = 0, borderBits: int = 1
@@ -175,7 +172,7 @@ class GridBoard:
         w, h = (int(v) for v in outSize)
         nx, ny = self._size
         return _seamark.grid_board_image(
-            self._dictionary, nx, ny, self._length, self._separation, self._first,
+            self._dictionary, nx, ny, self._length, self._separation, self._ids.tolist(),
             (w, h), int(marginSize), int(borderBits),
         )
 

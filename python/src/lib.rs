@@ -559,8 +559,10 @@ fn generate_image_marker<'py>(
     Ok(gray_to_array(py, img))
 }
 
-/// `cv2.aruco.GridBoard(...).generateImage((width, height), marginSize, borderBits)` for a
-/// board of consecutive ids from `first_id`.
+/// `cv2.aruco.GridBoard(size, markerLength, markerSeparation, dictionary, ids)
+/// .generateImage((width, height), marginSize, borderBits)`: `ids` row by row from the top-left,
+/// any ids (repeats too, as OpenCV); each must be in the dictionary, checked here as OpenCV checks
+/// them when it draws.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 fn grid_board_image<'py>(
@@ -570,24 +572,32 @@ fn grid_board_image<'py>(
     markers_y: u32,
     marker_length: f64,
     separation: f64,
-    first_id: u32,
+    ids: Vec<i64>,
     size: (u32, u32),
     margin: u32,
     border_bits: u32,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let dict = Arc::clone(&dictionary.inner);
+    // Negative ids (OpenCV's are int) here; the library checks the rest against the dictionary.
+    let ids = ids
+        .iter()
+        .map(|&id| {
+            u32::try_from(id).map_err(|_| err(format!("marker id {id}: ids are not negative")))
+        })
+        .collect::<PyResult<Vec<u32>>>()?;
     let board = GridBoard {
         markers_x,
         markers_y,
         marker_length,
         separation,
-        first_id,
+        first_id: 0,
     };
-    let dict = Arc::clone(&dictionary.inner);
     let img = py
         .detach(|| {
-            seamark::generate::board::board_image(
+            seamark::generate::board::board_image_with_ids(
                 &dict,
                 &board,
+                &ids,
                 size.0,
                 size.1,
                 margin,

@@ -82,8 +82,14 @@ def test_bad_images_raise_clear_errors():
     with pytest.raises(OSError):
         seamark.imread(FIXTURES / "no-such-file.png")
     board = aruco.GridBoard((4, 3), 0.04, 0.01, aruco.getPredefinedDictionary(0), np.arange(40, 52))
-    with pytest.raises(seamark.SeamarkError, match="needs ids up to 51"):
+    # Ids are checked when the board is drawn, as OpenCV checks them.
+    with pytest.raises(seamark.SeamarkError, match="marker id 50 is not in DICT_4X4_50"):
         board.generateImage((500, 400))
+    board = aruco.GridBoard((2, 1), 0.04, 0.01, aruco.getPredefinedDictionary(0), [3, -1])
+    with pytest.raises(seamark.SeamarkError, match="marker id -1: ids are not negative"):
+        board.generateImage((90, 40))
+    with pytest.raises(seamark.SeamarkError, match="3 ids for a 2×1 board"):
+        aruco.GridBoard((2, 1), 0.04, 0.01, aruco.getPredefinedDictionary(0), [1, 2, 3])
 
 
 def test_detector_parameters_have_opencvs_names_types_and_checks():

@@ -170,6 +170,33 @@ def test_grid_boards_match_opencv():
     assert drawn > 100 and refused > 100
 
 
+def test_grid_boards_of_listed_ids_match_opencv():
+    g = json.loads((GOLDEN / "board_ids.json").read_text())
+    drawn = refused = 0
+    for case in g["cases"]:
+        d = aruco.getPredefinedDictionary(getattr(aruco, case["dictionary"]))
+        board = aruco.GridBoard(
+            (case["markers_x"], case["markers_y"]),
+            case["marker_length"],
+            case["separation"],
+            d,
+            case["ids"],
+        )
+        assert board.getIds().tolist() == case["ids"]
+        for hi, h in enumerate(g["heights"]):
+            for wi, w in enumerate(g["widths"]):
+                want = case["sha256_64"][hi][wi]
+                if want is None:
+                    with pytest.raises(seamark.SeamarkError):
+                        board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
+                    refused += 1
+                else:
+                    img = board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
+                    assert sha256(img.tobytes())[:16] == want, f"{case['dictionary']} {case['ids']} {w}x{h}"
+                    drawn += 1
+    assert (drawn, refused) == (g["drawn"], g["refused"])
+
+
 def test_dictionaries_match_opencv():
     g = json.loads((GOLDEN / "dictionaries.json").read_text())
     for name, want in g.items():

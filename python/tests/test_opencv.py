@@ -91,6 +91,12 @@ def test_generated_markers_and_boards_equal_cv2s():
         assert np.array_equal(ga.getIds(), gb.getIds())
         assert all(np.array_equal(x, y) for x, y in zip(ga.getObjPoints(), gb.getObjPoints()))
         assert np.array_equal(ga.generateImage((600, 420), marginSize=10), gb.generateImage((600, 420), marginSize=10))
+        # Listed ids, as OpenCV takes them: any order, repeats, an (N, 1) or float array.
+        for ids in ([5, 0, 3, 3, 1, 2], np.array([[4], [2], [0], [1], [5], [3]]), np.array([1.0, 0, 2, 5, 4, 3])):
+            ga = aruco.GridBoard((3, 2), 0.04, 0.01, a, ids)
+            gb = cv2.aruco.GridBoard((3, 2), 0.04, 0.01, b, np.asarray(ids))
+            assert np.array_equal(ga.getIds(), gb.getIds())
+            assert np.array_equal(ga.generateImage((600, 420), marginSize=10), gb.generateImage((600, 420), marginSize=10))
 
 
 def test_drawn_outlines_equal_cv2s_without_ids():

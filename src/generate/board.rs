@@ -172,10 +172,62 @@ pub fn board_image(
     border_bits: u32,
 ) -> Result<GrayImage, Error> {
     let rig = board.rig_in(dict)?;
+    let ids: Vec<u32> = rig.markers().iter().map(|m| m.id).collect();
+    draw_grid(dict, board, &rig, &ids, width, height, margin, border_bits)
+}
+
+/// [`board_image`] of `board`'s layout with the markers `ids`, row by row from the top-left, in
+/// place of `first_id, first_id + 1, …` (`board.first_id` is not used): OpenCV's
+/// `GridBoard(size, markerLength, markerSeparation, dictionary, ids).generateImage(…)` for any
+/// ids. As OpenCV, ids may repeat (such a board is drawn, but it is no rig for a pose); each must
+/// be in the dictionary, and there must be one per marker.
+#[allow(clippy::too_many_arguments)]
+pub fn board_image_with_ids(
+    dict: &Dictionary,
+    board: &GridBoard,
+    ids: &[u32],
+    width: u32,
+    height: u32,
+    margin: u32,
+    border_bits: u32,
+) -> Result<GrayImage, Error> {
+    let rig = board.rig()?;
+    if ids.len() != rig.markers().len() {
+        return Err(Error::InvalidArgument(format!(
+            "{} ids for a {}×{} board of {} markers",
+            ids.len(),
+            board.markers_x,
+            board.markers_y,
+            rig.markers().len()
+        )));
+    }
+    if let Some(id) = ids.iter().find(|&&id| id as usize >= dict.len()) {
+        return Err(Error::InvalidArgument(format!(
+            "marker id {id} is not in {}, whose ids are 0 to {}",
+            dict.name(),
+            dict.len().saturating_sub(1)
+        )));
+    }
+    draw_grid(dict, board, &rig, ids, width, height, margin, border_bits)
+}
+
+/// The drawing of [`board_image`]: `rig` is `board`'s layout and `ids[k]` the id drawn at its
+/// k-th marker (the placements depend on the corners only).
+#[allow(clippy::too_many_arguments)]
+fn draw_grid(
+    dict: &Dictionary,
+    board: &GridBoard,
+    rig: &Rig,
+    ids: &[u32],
+    width: u32,
+    height: u32,
+    margin: u32,
+    border_bits: u32,
+) -> Result<GrayImage, Error> {
     let (cols, rows) = check_size(width, height, margin)?;
-    let places = placements(&rig, cols, rows);
+    let places = placements(rig, cols, rows);
     if let Some(p) = places.iter().find(|p| !fits(p, cols, rows)) {
-        let hint = match min_board_height(dict, board, width, margin, border_bits) {
+        let hint = match min_height_of(dict, board, rig, width, margin, border_bits) {
             Some(h) => format!("at {width} pixels wide it needs a height of at least {h}"),
             None => "no height fits it at this width".into(),
         };
@@ -187,9 +239,9 @@ pub fn board_image(
         )));
     }
     let mut out = GrayImage::from_pixel(width, height, image::Luma([255]));
-    for (m, p) in rig.markers().iter().zip(&places) {
+    for (&id, p) in ids.iter().zip(&places) {
         let side = u32::try_from(p.side).unwrap_or(0);
-        let img = marker_image(dict, m.id as usize, side, border_bits).map_err(|e| {
+        let img = marker_image(dict, id as usize, side, border_bits).map_err(|e| {
             Error::InvalidArgument(format!(
                 "the board's markers are {} pixels wide at {width}×{height}: {e}",
                 p.side
@@ -222,6 +274,18 @@ pub fn min_board_height(
     border_bits: u32,
 ) -> Option<u32> {
     let rig = board.rig_in(dict).ok()?;
+    min_height_of(dict, board, &rig, width, margin, border_bits)
+}
+
+/// [`min_board_height`] of `board`, whose layout is `rig` (the ids do not matter).
+fn min_height_of(
+    dict: &Dictionary,
+    board: &GridBoard,
+    rig: &Rig,
+    width: u32,
+    margin: u32,
+    border_bits: u32,
+) -> Option<u32> {
     let cols = width.checked_sub(2 * margin).filter(|&c| c > 0)?;
     let (w, h) = board.extent();
     // Upwards from below any height that can fit: the markers' side is set by the width
@@ -235,7 +299,7 @@ pub fn min_board_height(
         .map(|rows| (rows, rows.checked_add(2 * margin)))
         .take_while(|(_, h)| h.is_some_and(|h| u64::from(width) * u64::from(h) <= MAX_BOARD_PIXELS))
         .find(|&(rows, _)| {
-            placements(&rig, cols, rows)
+            placements(rig, cols, rows)
                 .iter()
                 .all(|p| fits(p, cols, rows) && p.side >= i64::from(t))
         })
@@ -419,6 +483,39 @@ mod tests {
         assert!(err.to_string().contains(&format!("at least {h}")), "{err}");
         assert!(board_image(dict, &board(), 600, h, 0, 1).is_ok());
         assert!(board_image(dict, &board(), 600, h - 1, 0, 1).is_err());
+    }
+
+    #[test]
+    fn listed_ids_are_drawn_where_the_consecutive_ones_are() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let b = board();
+        let consecutive: Vec<u32> = (0..35).collect();
+        assert_eq!(
+            board_image_with_ids(dict, &b, &consecutive, 260, 360, 10, 1).unwrap(),
+            board_image(dict, &b, 260, 360, 10, 1).unwrap()
+        );
+        // Any ids, repeated ones too (as OpenCV), each at its grid place; first_id is not used.
+        let mut ids: Vec<u32> = (1..35).map(|k| (k * 17 + 3) % 50).collect();
+        ids.push(7); // also the 12th
+        assert_eq!(ids.len(), 35);
+        let b = GridBoard {
+            first_id: 40,
+            ..board()
+        };
+        let img = board_image_with_ids(dict, &b, &ids, 260, 360, 10, 1).unwrap();
+        for (k, &id) in ids.iter().enumerate() {
+            let (x, y) = ((k % 5) as u32 * 50 + 10, (k / 5) as u32 * 50 + 10);
+            let marker = marker_image(dict, id as usize, 40, 1).unwrap();
+            let drawn = image::imageops::crop_imm(&img, x, y, 40, 40).to_image();
+            assert_eq!(drawn, marker, "marker {k} (id {id})");
+        }
+        // One id per marker, each in the dictionary.
+        let err = board_image_with_ids(dict, &b, &ids[1..], 260, 360, 10, 1).unwrap_err();
+        assert!(err.to_string().contains("34 ids for a 5×7 board"), "{err}");
+        let mut outside = ids.clone();
+        outside[9] = 50;
+        let err = board_image_with_ids(dict, &b, &outside, 260, 360, 10, 1).unwrap_err();
+        assert!(err.to_string().contains("id 50 is not in"), "{err}");
     }
 
     #[test]

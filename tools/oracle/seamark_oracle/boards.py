@@ -1,4 +1,5 @@
-"""Grid board images from OpenCV's cv2.aruco.GridBoard.generateImage (golden/boards.json).
+"""Grid board images from OpenCV's cv2.aruco.GridBoard.generateImage (golden/boards.json, and
+golden/board_ids.json for boards of listed ids).
 
 Every predefined dictionary x two boards (shapes, marker lengths, separations and first ids
 spread over the dictionary) x image widths x heights (wider and taller than the board, odd and
@@ -9,6 +10,12 @@ x-scale, so where the image is wider than the board (relative to its height) the
 markers leaves the box and OpenCV fails its ROI assertion (-215); it also refuses markers
 smaller than their cell count. seamark must produce the same bytes where OpenCV draws, and
 refuse where it does not.
+
+board_ids.json: the same boards with ids of one's choosing (OpenCV takes any ids, row by row
+from the top-left): per dictionary, the first board with ids drawn at random from the whole
+dictionary, the second with one id repeated (OpenCV draws it twice), and a third whose last id
+is one past the dictionary's (OpenCV refuses to draw it); every width x height, one margin and
+border width per board.
 """
 
 import os
@@ -42,6 +49,11 @@ def boards_for(count, index):
 
 
 def export():
+    export_consecutive()
+    export_listed()
+
+
+def export_consecutive():
     cases = []
     drawn = refused = 0
     for index, name in enumerate(NAMES):
@@ -73,6 +85,60 @@ def export():
                                   "border_bits": border, "sha256_64": hashes})
     write_json(os.path.join(GOLDEN, "boards.json"), {
         "source": "cv2.aruco.GridBoard(...).generateImage, opencv-contrib-python-headless 4.14.0.94",
+        "widths": list(WIDTHS),
+        "heights": list(HEIGHTS),
+        "drawn": drawn,
+        "refused": refused,
+        "cases": cases,
+    })
+
+
+def listed_ids_for(count, index):
+    """The boards of boards_for with ids of one's choosing (seeded per dictionary), and one with
+    an id outside the dictionary."""
+    rng = np.random.default_rng(1000 + index)
+    out = []
+    for k, spec in enumerate(boards_for(count, index)):
+        n = spec["markers_x"] * spec["markers_y"]
+        ids = [int(v) for v in rng.choice(count, size=n, replace=n > count)]
+        if k == 1 and n > 1:
+            ids[-1] = ids[0]
+        out.append((spec, ids, (5, 1) if k == 0 else (0, 2)))
+    spec, ids, style = out[0]
+    out.append((spec, ids[:-1] + [count], style))
+    return out
+
+
+def export_listed():
+    cases = []
+    drawn = refused = 0
+    for index, name in enumerate(NAMES):
+        d = dictionary(name)
+        count = d.bytesList.shape[0]
+        for spec, ids, (margin, border) in listed_ids_for(count, index):
+            board = cv2.aruco.GridBoard((spec["markers_x"], spec["markers_y"]),
+                                        spec["marker_length"], spec["separation"], d,
+                                        np.array(ids, dtype=np.int32))
+            assert [int(v) for v in board.getIds().ravel()] == ids
+            hashes = []
+            for h in HEIGHTS:
+                row = []
+                for w in WIDTHS:
+                    try:
+                        img = board.generateImage((w, h), marginSize=margin, borderBits=border)
+                    except cv2.error:
+                        row.append(None)
+                        refused += 1
+                        continue
+                    assert img.shape == (h, w) and img.dtype == np.uint8
+                    row.append(sha256(np.ascontiguousarray(img).tobytes())[:16])
+                    drawn += 1
+                hashes.append(row)
+            case = {k: v for k, v in spec.items() if k != "first_id"}
+            cases.append({"dictionary": name, **case, "ids": ids, "margin": margin,
+                          "border_bits": border, "sha256_64": hashes})
+    write_json(os.path.join(GOLDEN, "board_ids.json"), {
+        "source": "cv2.aruco.GridBoard(..., ids).generateImage, opencv-contrib-python-headless 4.14.0.94",
         "widths": list(WIDTHS),
         "heights": list(HEIGHTS),
         "drawn": drawn,
