@@ -142,6 +142,26 @@ def test_generated_markers_match_opencv():
             aruco.generateImageMarker(d, r["id"], r["side"], borderBits=r["border_bits"])
 
 
+def board_drawings(board, case, g):
+    """Draws `board` at every size of golden `g`'s `case`: the hashes where OpenCV drew, a
+    SeamarkError where it refused. Returns the numbers drawn and refused."""
+    drawn = refused = 0
+    for hi, h in enumerate(g["heights"]):
+        for wi, w in enumerate(g["widths"]):
+            want = case["sha256_64"][hi][wi]
+            draw = lambda: board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])  # noqa: E731
+            if want is None:
+                with pytest.raises(seamark.SeamarkError):
+                    draw()
+                refused += 1
+            else:
+                img = draw()
+                assert img.shape == (h, w)
+                assert sha256(img.tobytes())[:16] == want, f"{case['dictionary']} {w}x{h}"
+                drawn += 1
+    return drawn, refused
+
+
 def test_grid_boards_match_opencv():
     g = json.loads((GOLDEN / "boards.json").read_text())
     drawn = refused = 0
@@ -155,18 +175,8 @@ def test_grid_boards_match_opencv():
             d,
             np.arange(case["first_id"], case["first_id"] + n, dtype=np.int32),
         )
-        for hi, h in enumerate(g["heights"]):
-            for wi, w in enumerate(g["widths"]):
-                want = case["sha256_64"][hi][wi]
-                if want is None:
-                    with pytest.raises(seamark.SeamarkError):
-                        board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
-                    refused += 1
-                else:
-                    img = board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
-                    assert img.shape == (h, w)
-                    assert sha256(img.tobytes())[:16] == want, f"{case} {w}x{h}"
-                    drawn += 1
+        n_drawn, n_refused = board_drawings(board, case, g)
+        drawn, refused = drawn + n_drawn, refused + n_refused
     assert drawn > 100 and refused > 100
 
 
@@ -183,17 +193,8 @@ def test_grid_boards_of_listed_ids_match_opencv():
             case["ids"],
         )
         assert board.getIds().tolist() == case["ids"]
-        for hi, h in enumerate(g["heights"]):
-            for wi, w in enumerate(g["widths"]):
-                want = case["sha256_64"][hi][wi]
-                if want is None:
-                    with pytest.raises(seamark.SeamarkError):
-                        board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
-                    refused += 1
-                else:
-                    img = board.generateImage((w, h), marginSize=case["margin"], borderBits=case["border_bits"])
-                    assert sha256(img.tobytes())[:16] == want, f"{case['dictionary']} {case['ids']} {w}x{h}"
-                    drawn += 1
+        n_drawn, n_refused = board_drawings(board, case, g)
+        drawn, refused = drawn + n_drawn, refused + n_refused
     assert (drawn, refused) == (g["drawn"], g["refused"])
 
 

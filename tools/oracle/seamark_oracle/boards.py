@@ -48,6 +48,27 @@ def boards_for(count, index):
     return out
 
 
+def drawings(board, margin, border):
+    """The board at every height x width: per height, per width the image's hash or None where
+    OpenCV refuses; and the numbers drawn and refused."""
+    hashes = []
+    drawn = refused = 0
+    for h in HEIGHTS:
+        row = []
+        for w in WIDTHS:
+            try:
+                img = board.generateImage((w, h), marginSize=margin, borderBits=border)
+            except cv2.error:
+                row.append(None)
+                refused += 1
+                continue
+            assert img.shape == (h, w) and img.dtype == np.uint8
+            row.append(sha256(np.ascontiguousarray(img).tobytes())[:16])
+            drawn += 1
+        hashes.append(row)
+    return hashes, drawn, refused
+
+
 def export():
     export_consecutive()
     export_listed()
@@ -66,21 +87,8 @@ def export_consecutive():
                                         spec["marker_length"], spec["separation"], d, ids)
             for margin in MARGINS:
                 for border in BORDERS:
-                    hashes = []
-                    for h in HEIGHTS:
-                        row = []
-                        for w in WIDTHS:
-                            try:
-                                img = board.generateImage((w, h), marginSize=margin,
-                                                          borderBits=border)
-                            except cv2.error:
-                                row.append(None)
-                                refused += 1
-                                continue
-                            assert img.shape == (h, w) and img.dtype == np.uint8
-                            row.append(sha256(np.ascontiguousarray(img).tobytes())[:16])
-                            drawn += 1
-                        hashes.append(row)
+                    hashes, n_drawn, n_refused = drawings(board, margin, border)
+                    drawn, refused = drawn + n_drawn, refused + n_refused
                     cases.append({"dictionary": name, **spec, "margin": margin,
                                   "border_bits": border, "sha256_64": hashes})
     write_json(os.path.join(GOLDEN, "boards.json"), {
@@ -120,20 +128,8 @@ def export_listed():
                                         spec["marker_length"], spec["separation"], d,
                                         np.array(ids, dtype=np.int32))
             assert [int(v) for v in board.getIds().ravel()] == ids
-            hashes = []
-            for h in HEIGHTS:
-                row = []
-                for w in WIDTHS:
-                    try:
-                        img = board.generateImage((w, h), marginSize=margin, borderBits=border)
-                    except cv2.error:
-                        row.append(None)
-                        refused += 1
-                        continue
-                    assert img.shape == (h, w) and img.dtype == np.uint8
-                    row.append(sha256(np.ascontiguousarray(img).tobytes())[:16])
-                    drawn += 1
-                hashes.append(row)
+            hashes, n_drawn, n_refused = drawings(board, margin, border)
+            drawn, refused = drawn + n_drawn, refused + n_refused
             case = {k: v for k, v in spec.items() if k != "first_id"}
             cases.append({"dictionary": name, **case, "ids": ids, "margin": margin,
                           "border_bits": border, "sha256_64": hashes})
