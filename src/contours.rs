@@ -297,6 +297,16 @@ impl ContourFinder {
     /// them: only the contour being traced is held (a noisy 1080p frame keeps about 10⁵ points
     /// per threshold, 1–2 MB with the stored list). Returns the number of contours traced.
     /// Errors: as [`find_written`](Self::find_written).
+    ///
+    /// A component (8-connected foreground) of `n` pixels has no border longer than `4n`
+    /// points: a border passes through a pixel once per background gap around it, and the
+    /// 8-neighbourhood has at most four. So a component of at most `⌊(min_len − 1)/4⌋` pixels
+    /// has no contour to visit, and it is not traced: found at its first pixel in raster order
+    /// (every outer-border start is one, Suzuki & Abe 1985), filled up to that size and, if it
+    /// ends there, set to background. No other border changes: no pixel of another component
+    /// is 8-adjacent to it, so no other trace reads it, and the scan's events on it vanish
+    /// with it. On noisy adaptive-threshold images most contours are such specks
+    /// (`benches/contours.rs`, `finder_visit_quads`).
     pub fn visit_written<F: FnMut(&[Point])>(
         &mut self,
         min_len: usize,
@@ -310,6 +320,7 @@ impl ContourFinder {
         scratch.clear();
         let mut count = 0usize;
         let mut tracer = Tracer::new(&mut self.labels[..pw * ph], pw, ph);
+        tracer.small = (min_len.saturating_sub(1) / 4).min(SMALL_MAX);
         tracer.scan(&mut scratch, max_len, |points, start, len| {
             if len >= min_len && len <= max_len {
                 visit(&points[start..]);
@@ -392,6 +403,11 @@ fn trace_filtered(mut tracer: Tracer<'_>, min_len: usize, max_len: usize, out: &
     out.total = seq;
 }
 
+/// Largest component [`Tracer::erase_if_small`] looks for.
+const SMALL_MAX: usize = 63;
+/// A pixel of the component [`Tracer::erase_if_small`] is filling.
+const FILLING: u8 = 1;
+
 /// The border follower over a padded label image.
 struct Tracer<'a> {
     labels: &'a mut [u8],
@@ -399,6 +415,8 @@ struct Tracer<'a> {
     ph: usize,
     /// Index offsets of the chain-code neighbours, repeated twice (codes 0…15).
     off: [isize; 16],
+    /// Components of at most this many pixels are erased instead of traced (0: none).
+    small: usize,
 }
 
 impl<'a> Tracer<'a> {
@@ -413,7 +431,41 @@ impl<'a> Tracer<'a> {
             pw,
             ph,
             off,
+            small: 0,
         }
+    }
+
+    /// If the component whose first pixel (in raster order) is `i0` has at most `self.small`
+    /// pixels, sets it to background and returns true; otherwise leaves the labels as they were.
+    fn erase_if_small(&mut self, i0: usize) -> bool {
+        let labels = &mut *self.labels;
+        let mut fill = [0usize; SMALL_MAX];
+        let k = self.small;
+        fill[0] = i0;
+        labels[i0] = FILLING;
+        let (mut n, mut head) = (1usize, 0usize);
+        while head < n {
+            let i = fill[head];
+            head += 1;
+            for &o in &self.off[..8] {
+                let j = i.wrapping_add_signed(o);
+                if labels[j] == FG {
+                    if n == k {
+                        for &p in &fill[..n] {
+                            labels[p] = FG;
+                        }
+                        return false;
+                    }
+                    labels[j] = FILLING;
+                    fill[n] = j;
+                    n += 1;
+                }
+            }
+        }
+        for &p in &fill[..n] {
+            labels[p] = BG;
+        }
+        true
     }
 
     /// Raster scan; calls `done(points, start, len)` after each traced contour of `len` points,
@@ -458,6 +510,9 @@ impl<'a> Tracer<'a> {
                     if nz >> j & 1 == 1 {
                         // Start of a run of foreground: its left neighbour is background.
                         if self.labels[row0 + x] == FG {
+                            if self.small > 0 && self.erase_if_small(row0 + x) {
+                                continue;
+                            }
                             let start = points.len();
                             let len = self.trace(
                                 row0 + x,
@@ -469,7 +524,7 @@ impl<'a> Tracer<'a> {
                             );
                             done(points, start, len);
                         }
-                    } else if self.labels[row0 + x - 1] != RIGHT {
+                    } else if !matches!(self.labels[row0 + x - 1], RIGHT | BG) {
                         // The first background pixel after a run.
                         let start = points.len();
                         let len = self.trace(

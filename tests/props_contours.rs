@@ -130,9 +130,10 @@ proptest! {
     }
 
     /// The detector's path: the image written into the finder's own buffer, kept contours
-    /// visited as they are traced (and long ones never stored).
+    /// visited as they are traced (and long ones never stored; components too small for `lo`
+    /// erased untraced, hence `lo` up to 80: components of up to 19 pixels).
     #[test]
-    fn written_and_visited_equals_filtered(img in binary(40), lo in 0usize..12, span in 0usize..60) {
+    fn written_and_visited_equals_filtered(img in binary(40), lo in 0usize..80, span in 0usize..200) {
         let hi = lo + span;
         let kept = find_contours_filtered(&img, lo, hi).unwrap();
         let mut finder = ContourFinder::new();
@@ -145,7 +146,7 @@ proptest! {
         }
         let mut seen: Vec<Vec<Point>> = Vec::new();
         let n = finder.visit_written(lo, hi, |c| seen.push(c.to_vec())).unwrap();
-        prop_assert_eq!(n, kept.total_found());
+        prop_assert!(n <= kept.total_found());
         seen.reverse();
         let expected: Vec<Vec<Point>> = kept.iter().map(|c| c.to_vec()).collect();
         prop_assert_eq!(seen, expected);
