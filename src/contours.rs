@@ -42,7 +42,8 @@
 //! [`find_contours`] returns every contour as its own `Vec`. The detector, which sees 10⁵
 //! contours per threshold scale and keeps a few hundred, should use a [`ContourFinder`] (reusable
 //! buffers, one per thread) with a length filter: every border is still traced (the marks need
-//! it) but only the kept ones are stored, all in one flat point buffer ([`Contours`]); after the
+//! it; [`ContourFinder::visit_written`] skips only components too small for any kept contour)
+//! but only the kept ones are stored, all in one flat point buffer ([`Contours`]); after the
 //! first image of a size nothing is allocated.
 
 use image::GrayImage;
