@@ -418,6 +418,9 @@ struct Tracer<'a> {
     off: [isize; 16],
     /// Components of at most this many pixels are erased instead of traced (0: none).
     small: usize,
+    /// [`erase_if_small`](Self::erase_if_small)'s queue, kept here so that it is not
+    /// initialised again for every speck.
+    fill: [usize; SMALL_MAX],
 }
 
 impl<'a> Tracer<'a> {
@@ -433,6 +436,7 @@ impl<'a> Tracer<'a> {
             ph,
             off,
             small: 0,
+            fill: [0; SMALL_MAX],
         }
     }
 
@@ -440,7 +444,18 @@ impl<'a> Tracer<'a> {
     /// pixels, sets it to background and returns true; otherwise leaves the labels as they were.
     fn erase_if_small(&mut self, i0: usize) -> bool {
         let labels = &mut *self.labels;
-        let mut fill = [0usize; SMALL_MAX];
+        let pw = self.pw;
+        // `i0` is its component's first pixel in raster order, so its neighbours above and to
+        // the left are background; most specks are single pixels, settled by the other four.
+        if labels[i0 + 1] != FG
+            && labels[i0 + pw - 1] != FG
+            && labels[i0 + pw] != FG
+            && labels[i0 + pw + 1] != FG
+        {
+            labels[i0] = BG;
+            return true;
+        }
+        let fill = &mut self.fill;
         let k = self.small;
         fill[0] = i0;
         labels[i0] = FILLING;
