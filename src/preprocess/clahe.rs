@@ -103,6 +103,12 @@ fn tile_lut(hist: &mut [u32; 256], clip: i32, lut_scale: f32, lut: &mut [u8]) {
 /// With the `parallel` feature the tiles and rows are spread over rayon's threads (OpenCV uses
 /// `parallel_for_` for both); the result does not depend on it.
 pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error> {
+    clahe_with(image, params, true)
+}
+
+/// [`clahe`], with the packed tables (one look-up per pixel) only where `pack` allows them
+/// (the tests compare both forms).
+fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<GrayImage, Error> {
     let (tx, ty) = (params.tiles_x, params.tiles_y);
     if params.clip_limit.is_nan() || params.clip_limit < 0.0 || params.clip_limit.is_infinite() {
         return Err(Error::InvalidArgument(format!(
@@ -202,13 +208,61 @@ pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error
         // Each table is exactly 256 bytes; the conversion cannot fail.
         luts[k..k + 256].try_into().unwrap_or(&[0u8; 256])
     };
+    // The tile rows either side of image row y: band t1 + 1 = 0..=ty (t1 = ⌊y/th − 0.5⌋).
+    let band_rows = |band: usize| -> (usize, usize) {
+        let t1 = band as i64 - 1;
+        (t1.max(0) as usize, (t1 + 1).min(ty as i64 - 1) as usize)
+    };
+    // The four tables of each band and column run packed into one table of u32 (l11, l12, l21,
+    // l22 in its bytes), so that a pixel takes one look-up instead of four; built when they
+    // take less memory than the image (always, but for absurd tile grids on small images).
+    let packed: Option<Vec<u32>> = (pack && (ty + 1) * runs.len() * 1024 <= w * h).then(|| {
+        let mut t = Vec::with_capacity((ty + 1) * runs.len() * 256);
+        for band in 0..=ty {
+            let (r1, r2) = band_rows(band);
+            for &(_, _, c1, c2) in &runs {
+                let (l11, l12, l21, l22) = (
+                    lut_at(r1, c1),
+                    lut_at(r1, c2),
+                    lut_at(r2, c1),
+                    lut_at(r2, c2),
+                );
+                t.extend((0..256).map(|v| u32::from_le_bytes([l11[v], l12[v], l21[v], l22[v]])));
+            }
+        }
+        t
+    });
     let interpolate_row = |y: usize, out: &mut [u8]| {
         let tyf = y as f32 * inv_th - 0.5f32;
         let t1 = tyf.floor() as i64;
         let ya = tyf - t1 as f32;
         let ya1 = 1.0f32 - ya;
-        let (r1, r2) = (t1.max(0) as usize, (t1 + 1).min(ty as i64 - 1) as usize);
+        let band = (t1 + 1) as usize;
+        let (r1, r2) = band_rows(band);
         let row = &src[y * w..(y + 1) * w];
+        let n = out.len();
+        let (xa, xa1) = (&xa[..n], &xa1[..n]);
+        // Pass 2 (float blend, vectorised), in OpenCV's operation order.
+        let blend = |x: usize, [l11, l12, l21, l22]: [u8; 4]| -> u8 {
+            let res = (f32::from(l11) * xa1[x] + f32::from(l12) * xa[x]) * ya1
+                + (f32::from(l21) * xa1[x] + f32::from(l22) * xa[x]) * ya;
+            // res is a blend of values in 0..=255
+            super::saturate_u8_small(res)
+        };
+        if let Some(packed) = &packed {
+            // Pass 1 (one table look-up per pixel, scalar).
+            let mut g = vec![0u32; w];
+            let tables = &packed[band * runs.len() * 256..][..runs.len() * 256];
+            for (&(start, end, _, _), table) in runs.iter().zip(tables.chunks_exact(256)) {
+                for (g, &v) in g[start..end].iter_mut().zip(&row[start..end]) {
+                    *g = table[usize::from(v)];
+                }
+            }
+            for (x, (o, &q)) in out.iter_mut().zip(&g[..n]).enumerate() {
+                *o = blend(x, q.to_le_bytes());
+            }
+            return;
+        }
         // Pass 1 (table look-ups, scalar): the four tables' values for each pixel.
         let mut g = vec![0u8; 4 * w];
         let (g11, rest) = g.split_at_mut(w);
@@ -229,15 +283,9 @@ pub fn clahe(image: &GrayImage, params: &ClaheParams) -> Result<GrayImage, Error
                 g22[x] = l22[v];
             }
         }
-        // Pass 2 (float blend, vectorised), in OpenCV's operation order.
-        let n = out.len();
         let (g11, g12, g21, g22) = (&g11[..n], &g12[..n], &g21[..n], &g22[..n]);
-        let (xa, xa1) = (&xa[..n], &xa1[..n]);
-        for x in 0..n {
-            let res = (f32::from(g11[x]) * xa1[x] + f32::from(g12[x]) * xa[x]) * ya1
-                + (f32::from(g21[x]) * xa1[x] + f32::from(g22[x]) * xa[x]) * ya;
-            // res is a blend of values in 0..=255
-            out[x] = super::saturate_u8_small(res);
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = blend(x, [g11[x], g12[x], g21[x], g22[x]]);
         }
     };
     let mut out = vec![0u8; w * h];
@@ -263,6 +311,30 @@ mod tests {
         assert_eq!(integer_clip_limit(0.001, 100), 1);
         // out of int range: cvttsd2si gives INT_MIN, then max(.., 1) = 1
         assert_eq!(integer_clip_limit(1e12, 32400), 1);
+    }
+
+    #[test]
+    fn packed_tables_give_the_same_bytes() {
+        for (w, h, tx, ty) in [
+            (640, 480, 8, 8),
+            (333, 251, 8, 8),
+            (640, 97, 3, 5),
+            (128, 1000, 1, 1),
+        ] {
+            let img = GrayImage::from_fn(w, h, |x, y| {
+                image::Luma([((x * 7 + y * 13 + (x * y) % 31) % 256) as u8])
+            });
+            for clip_limit in [0.0, 2.0, 40.0] {
+                let p = ClaheParams {
+                    clip_limit,
+                    tiles_x: tx,
+                    tiles_y: ty,
+                };
+                let packed = clahe_with(&img, &p, true).unwrap();
+                let plain = clahe_with(&img, &p, false).unwrap();
+                assert_eq!(packed, plain, "{w}x{h} tiles {tx}x{ty} clip {clip_limit}");
+            }
+        }
     }
 
     #[test]
