@@ -61,6 +61,8 @@ pub fn approx_poly_dp_into(
     }
     let src = points;
     let eps = epsilon * epsilon;
+    // Image coordinates: step 1 can search on integers (see `Farthest`).
+    let small = coordinates_below_2_15(src);
     let next = |i: usize| if i + 1 >= count { 0 } else { i + 1 };
 
     // Slices are (start, end) index pairs.
@@ -88,20 +90,33 @@ pub fn approx_poly_dp_into(
             pos = (pos + right_start) % count;
             start_pt = src[pos];
             // Points pos+1 … count−1, then 0 … pos−1: `j` counts from 1.
-            let mut max_dist = 0.0f64;
-            let mut j = 1usize;
-            for part in [&src[pos + 1..], &src[..pos]] {
-                for pt in part {
-                    let dx = (pt.x - start_pt.x) as f64;
-                    let dy = (pt.y - start_pt.y) as f64;
-                    let dist = dx * dx + dy * dy;
-                    if dist > max_dist {
-                        max_dist = dist;
-                        right_start = j;
-                    }
-                    j += 1;
+            let parts = [&src[pos + 1..], &src[..pos]];
+            let max_dist = if small {
+                let (max, at) = crate::simd::widest(Farthest {
+                    parts,
+                    from: start_pt,
+                });
+                if max > 0 {
+                    right_start = at + 1;
                 }
-            }
+                f64::from(max)
+            } else {
+                let mut max_dist = 0.0f64;
+                let mut j = 1usize;
+                for part in parts {
+                    for pt in part {
+                        let dx = (pt.x - start_pt.x) as f64;
+                        let dy = (pt.y - start_pt.y) as f64;
+                        let dist = dx * dx + dy * dy;
+                        if dist > max_dist {
+                            max_dist = dist;
+                            right_start = j;
+                        }
+                        j += 1;
+                    }
+                }
+                max_dist
+            };
             le_eps = max_dist <= eps;
         }
         // 2. Initial slices.
@@ -176,6 +191,65 @@ pub fn approx_poly_dp_into(
 
     cleanup(out, eps, closed);
     Ok(())
+}
+
+/// Whether every coordinate lies in `0..2^15`: then a squared distance `dx² + dy²` is below
+/// `2^31`, exact in `u32` as in `double`, so integer comparisons order the distances exactly as
+/// OpenCV's `double` ones. (Step 2's products reach `2^62` for such coordinates, where `double`
+/// rounds; an integer form of it for coordinates below `2^12` was measured no faster.)
+fn coordinates_below_2_15(points: &[Point]) -> bool {
+    points
+        .iter()
+        .fold(0u32, |acc, p| acc | p.x as u32 | p.y as u32)
+        < 1 << 15
+}
+
+/// The first maximum of `d` over `parts[0] ++ parts[1]` and its index there: the maximum is
+/// taken per block of 64 points (a loop without branches, which the compiler vectorises), then
+/// the first block that reaches it is searched. `(0, 0)` when every value is 0 — OpenCV's
+/// loops, which start from 0 and keep the first strictly greater value, then keep their index.
+#[inline(always)]
+fn first_maximum(parts: [&[Point]; 2], d: impl Fn(&Point) -> u32) -> (u32, usize) {
+    const BLOCK: usize = 64;
+    let (mut best, mut best_block) = (0, None);
+    let mut base = 0usize;
+    for part in parts {
+        for (b, block) in part.chunks(BLOCK).enumerate() {
+            let m = block.iter().map(&d).fold(0, u32::max);
+            if m > best {
+                best = m;
+                best_block = Some((block, base + b * BLOCK));
+            }
+        }
+        base += part.len();
+    }
+    match best_block {
+        None => (best, 0),
+        Some((block, first)) => {
+            let k = block.iter().position(|p| d(p) == best).unwrap_or(0);
+            (best, first + k)
+        }
+    }
+}
+
+/// Step 1 of [`approx_poly_dp`] for coordinates in `0..2^15`: the first point farthest from
+/// `from`, as `(squared distance, index)` by [`first_maximum`].
+struct Farthest<'a> {
+    parts: [&'a [Point]; 2],
+    from: Point,
+}
+
+impl crate::simd::Kernel for Farthest<'_> {
+    type Output = (u32, usize);
+
+    #[inline(always)]
+    fn run(self, _wide: bool) -> (u32, usize) {
+        let s = self.from;
+        first_maximum(self.parts, |p: &Point| {
+            let (dx, dy) = (p.x.abs_diff(s.x), p.y.abs_diff(s.y));
+            dx * dx + dy * dy
+        })
+    }
 }
 
 /// `(a² + b²)` in integer arithmetic, as OpenCV computes it for `int` points, then as `double`.

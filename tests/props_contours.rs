@@ -226,6 +226,30 @@ proptest! {
         prop_assert_eq!(arc_length(&a, true), 2.0 * f64::from(rw - 1 + rh - 1));
     }
 
+    /// Every step of `approxPolyDP` reads coordinate differences only, so translating the curve
+    /// translates the result. Coordinates in 0..2^15 take the integer search for the farthest
+    /// point (step 1), negative ones OpenCV's `double` loop; so this compares the two, near 0 and
+    /// near 2^15 (small coordinates give many ties, and up to 300 points span several of the
+    /// search's 64-point blocks).
+    #[test]
+    fn approx_is_translation_invariant_across_the_farthest_point_searches(
+        pts in proptest::collection::vec((0i32..24, 0i32..24), 0..300),
+        rate in 0.0f64..0.2,
+        closed in any::<bool>(),
+    ) {
+        let pts: Vec<Point> = pts.into_iter().map(|(x, y)| Point::new(x, y)).collect();
+        let eps = rate * pts.len() as f64;
+        let approx_moved = |(ox, oy): (i32, i32)| {
+            let moved: Vec<Point> = pts.iter().map(|p| Point::new(p.x + ox, p.y + oy)).collect();
+            approx_poly_dp(&moved, eps, closed)
+                .map(|v| v.into_iter().map(|p| Point::new(p.x - ox, p.y - oy)).collect::<Vec<_>>())
+                .map_err(|e| e.to_string())
+        };
+        let integer = approx_moved((0, 0));
+        prop_assert_eq!(&integer, &approx_moved((32_700, 32_740)));
+        prop_assert_eq!(&integer, &approx_moved((-40_000, 50_000)));
+    }
+
     #[test]
     fn approx_keeps_endpoints_of_open_curves_and_is_a_subsequence(img in binary(24), rate in 0.0f64..0.3) {
         for c in find_contours(&img).unwrap() {
