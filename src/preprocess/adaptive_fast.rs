@@ -254,6 +254,7 @@ impl<'a> Classes<'a> {
     }
 
     /// Classifies row `r` if needed; whether it has a constant chunk.
+    #[inline(always)]
     fn classify(&mut self, src: GrayView<'_>, r: usize) -> bool {
         if self.state[r] == 0 {
             let codes = &mut self.codes[r * self.nch..(r + 1) * self.nch];
@@ -278,6 +279,7 @@ impl<'a> Classes<'a> {
         self.state[r] == 2
     }
 
+    #[inline(always)]
     fn row(&self, r: usize) -> &[u16] {
         &self.codes[r * self.nch..(r + 1) * self.nch]
     }
@@ -304,8 +306,61 @@ pub(super) fn is_supported(w: usize, h: usize, kw: usize, kh: usize) -> bool {
 /// sides, `kh ≤ 257`, BORDER_REPLICATE, the comparison of the module docs with `idelta`) into
 /// `out`, row `y` at `out[y·stride ..][..w]`; `false` (nothing written) when
 /// [`is_supported`] does not hold or `out` is too short.
+///
+/// The loops run compiled for AVX2 where the CPU has it (`crate::simd`; integer arithmetic, so
+/// the bytes do not depend on it).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn adaptive_threshold_fast(
+    src: GrayView<'_>,
+    window: (usize, usize),
+    idelta: i16,
+    inverse: bool,
+    out: &mut [u8],
+    stride: usize,
+    scratch: &mut AdaptiveScratch,
+) -> bool {
+    crate::simd::widest(FastThreshold {
+        src,
+        window,
+        idelta,
+        inverse,
+        out,
+        stride,
+        scratch,
+    })
+}
+
+/// [`adaptive_threshold_fast`]'s arguments, as a [`crate::simd::Kernel`].
+struct FastThreshold<'a, 'b> {
+    src: GrayView<'a>,
+    window: (usize, usize),
+    idelta: i16,
+    inverse: bool,
+    out: &'b mut [u8],
+    stride: usize,
+    scratch: &'b mut AdaptiveScratch,
+}
+
+impl crate::simd::Kernel for FastThreshold<'_, '_> {
+    type Output = bool;
+    #[inline(always)]
+    fn run(self, _wide: bool) -> bool {
+        let FastThreshold {
+            src,
+            window,
+            idelta,
+            inverse,
+            out,
+            stride,
+            scratch,
+        } = self;
+        fast_threshold(src, window, idelta, inverse, out, stride, scratch)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fast_threshold(
     src: GrayView<'_>,
     (kw, kh): (usize, usize),
     idelta: i16,
@@ -433,6 +488,7 @@ pub(super) fn adaptive_threshold_fast(
 /// windows are all constant (`codes[c] != MIXED`) with one output value become `Some(value)`,
 /// everything between them `None` (computed; a dense pass over a few more pixels costs less
 /// than starting one more).
+#[inline(always)]
 fn plan_segments(
     codes: &[u16],
     constant: &[u8; 256],
@@ -467,6 +523,7 @@ fn plan_segments(
 
 /// `out[c]` = the common classification of chunks `c − kc ..= c + kc` (clipped to the row), or
 /// [`MIXED`].
+#[inline(always)]
 fn neighbourhood(codes: &[u16], kc: usize, out: &mut [u16], prev: &mut [u16]) {
     let n = codes.len();
     out.copy_from_slice(codes);
@@ -490,6 +547,7 @@ fn neighbourhood(codes: &[u16], kc: usize, out: &mut [u16], prev: &mut [u16]) {
 }
 
 /// Replicates the first and last column sums into the `rx` padding columns on each side.
+#[inline(always)]
 fn pad(l0: &mut [u16], rx: usize, w: usize) {
     let (first, last) = (l0[rx], l0[rx + w - 1]);
     l0[..rx].fill(first);
@@ -497,6 +555,7 @@ fn pad(l0: &mut [u16], rx: usize, w: usize) {
 }
 
 /// `col[x] += add[x] − sub[x]` (the rows entering and leaving the window).
+#[inline(always)]
 fn update_columns(add: &[u8], sub: &[u8], col: &mut [u16]) {
     for ((s, &a), &b) in col.iter_mut().zip(add).zip(sub) {
         *s = s.wrapping_add(u16::from(a)).wrapping_sub(u16::from(b));
@@ -513,6 +572,7 @@ struct RowParams {
 
 /// Window sums, means and comparisons for the output columns `x0 .. x0 + out.len()` of the
 /// current row (`src`: the same columns of the source row).
+#[inline(always)]
 fn dense_range(
     levels: &mut [Vec<u16>],
     prefix: &mut [u32],
@@ -663,6 +723,7 @@ fn finish_exact<const G: usize, const R: usize>(
 
 /// [`dense_range`] without a [`SumPlan`]: window sums as differences of a 32-bit running sum
 /// (exact: every window sum fits), then OpenCV's division and the comparison.
+#[inline(always)]
 fn dense_range_prefix(
     l0: &[u16],
     prefix: &mut [u32],
@@ -718,6 +779,47 @@ mod tests {
     }
 
     /// The detector's default windows (3, 13, 23) take the two fused finishes.
+    /// The copy compiled for AVX2 (taken on this CPU if it has AVX2) and the baseline copy
+    /// write the same bytes: dense windows, constant regions (the table fills) and every finish.
+    #[test]
+    fn dispatched_and_baseline_copies_agree() {
+        let (w, h) = (301usize, 67usize);
+        let img = image::GrayImage::from_fn(w as u32, h as u32, |x, y| {
+            let v = if x > 180 && y < 40 {
+                90 // a constant block
+            } else {
+                (x * 29 + y * 53 + (x * y) % 17) % 256
+            };
+            image::Luma([v as u8])
+        });
+        let view = GrayView::of(&img);
+        for (kw, kh) in [(3, 3), (13, 13), (23, 23), (5, 9), (31, 31), (61, 3)] {
+            for (idelta, inverse) in [(7i16, true), (-3, false), (0, true)] {
+                let run = |baseline: bool| {
+                    let mut out = vec![0u8; w * h];
+                    let mut scratch = AdaptiveScratch::default();
+                    let k = FastThreshold {
+                        src: view,
+                        window: (kw, kh),
+                        idelta,
+                        inverse,
+                        out: &mut out,
+                        stride: w,
+                        scratch: &mut scratch,
+                    };
+                    let done = if baseline {
+                        crate::simd::baseline(k)
+                    } else {
+                        crate::simd::widest(k)
+                    };
+                    assert!(done, "{kw}x{kh}");
+                    out
+                };
+                assert_eq!(run(false), run(true), "{kw}x{kh} idelta {idelta}");
+            }
+        }
+    }
+
     #[test]
     fn detector_windows_have_fused_finishes() {
         for b in [3usize, 13] {
