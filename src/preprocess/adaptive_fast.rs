@@ -347,141 +347,127 @@ impl crate::simd::Kernel for FastThreshold<'_, '_> {
     fn run(self, _wide: bool) -> bool {
         let FastThreshold {
             src,
-            window,
+            window: (kw, kh),
             idelta,
             inverse,
             out,
             stride,
             scratch,
         } = self;
-        fast_threshold(src, window, idelta, inverse, out, stride, scratch)
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn fast_threshold(
-    src: GrayView<'_>,
-    (kw, kh): (usize, usize),
-    idelta: i16,
-    inverse: bool,
-    out: &mut [u8],
-    stride: usize,
-    scratch: &mut AdaptiveScratch,
-) -> bool {
-    let (w, h) = (src.width(), src.height());
-    if !is_supported(w, h, kw, kh) || stride < w || out.len() < (h - 1) * stride + w {
-        return false;
-    }
-    let area = kw * kh;
-    let Some(rule) = MeanRule::new(area, w) else {
-        return false;
-    };
-    let finish = Finish::new(kw, kh, rule);
-    let flip = if inverse { 0xFF } else { 0 };
-    let (rx, ry) = (kw / 2, kh / 2);
-    let pw = w + kw - 1;
-    let vec_end = rule.vec_end(w);
-    let row_params = RowParams {
-        kw,
-        rule,
-        idelta,
-        flip,
-    };
-
-    // The output of a constant window of value v.
-    let constant: [u8; 256] =
-        std::array::from_fn(|v| decide(v as u8, rule.mean((area * v) as u32, 0), idelta, flip));
-
-    let mut classes = Classes::new(w, h, &mut scratch.codes, &mut scratch.state);
-    let nch = classes.nch;
-    // Chunks a window reaches on each side.
-    let kc = rx.div_ceil(CHUNK);
-
-    // levels[0]: the padded column sums (column x at index rx + x); levels[j]: 2^j columns.
-    let levels = &mut scratch.levels;
-    levels.resize_with(finish.levels() + 1, Vec::new);
-    for l in levels.iter_mut() {
-        l.clear();
-        l.resize(pw, 0);
-    }
-    let prefix = &mut scratch.prefix;
-    prefix.clear();
-    if matches!(finish, Finish::Prefix) {
-        prefix.resize(pw + 1, 0);
-    }
-    {
-        let col = &mut levels[0][rx..rx + w];
-        for k in 0..kh {
-            let r = (k as i64 - ry as i64).clamp(0, h as i64 - 1) as usize;
-            for (c, &p) in col.iter_mut().zip(src.row(r)) {
-                *c += u16::from(p);
-            }
+        let (w, h) = (src.width(), src.height());
+        if !is_supported(w, h, kw, kh) || stride < w || out.len() < (h - 1) * stride + w {
+            return false;
         }
-        pad(&mut levels[0], rx, w);
-    }
+        let area = kw * kh;
+        let Some(rule) = MeanRule::new(area, w) else {
+            return false;
+        };
+        let finish = Finish::new(kw, kh, rule);
+        let flip = if inverse { 0xFF } else { 0 };
+        let (rx, ry) = (kw / 2, kh / 2);
+        let pw = w + kw - 1;
+        let vec_end = rule.vec_end(w);
+        let row_params = RowParams {
+            kw,
+            rule,
+            idelta,
+            flip,
+        };
 
-    let [vcode, hcode, tmp] = &mut scratch.chunks;
-    for v in [&mut *vcode, &mut *hcode, &mut *tmp] {
-        v.clear();
-        v.resize(nch, MIXED);
-    }
-    let segments = &mut scratch.segments;
-    // Chunks whose output may come from the table (none beyond `vec_end`, see MeanRule).
-    let const_chunks =
-        (vec_end / CHUNK).min(nch) + usize::from(vec_end >= w && !w.is_multiple_of(CHUNK));
-    for y0 in (0..h).step_by(TILE_ROWS) {
-        let y1 = (y0 + TILE_ROWS).min(h);
-        // The source rows the windows of output rows y0..y1 cover.
-        let (ea, eb) = (y0.saturating_sub(ry), (y1 - 1 + ry).min(h - 1));
-        segments.clear();
-        // A probed row without a constant chunk makes every window of these rows busy.
-        let probe = (ea + eb) / 2;
-        if classes.classify(src, probe) {
-            // Per chunk: the value common to all source rows of the windows, then to the chunks
-            // the windows reach on either side.
-            vcode.copy_from_slice(classes.row(probe));
-            for r in ea..=eb {
-                classes.classify(src, r);
-                for (v, &c) in vcode.iter_mut().zip(classes.row(r)) {
-                    *v = if *v == c { c } else { MIXED };
+        // The output of a constant window of value v.
+        let constant: [u8; 256] =
+            std::array::from_fn(|v| decide(v as u8, rule.mean((area * v) as u32, 0), idelta, flip));
+
+        let mut classes = Classes::new(w, h, &mut scratch.codes, &mut scratch.state);
+        let nch = classes.nch;
+        // Chunks a window reaches on each side.
+        let kc = rx.div_ceil(CHUNK);
+
+        // levels[0]: the padded column sums (column x at index rx + x); levels[j]: 2^j columns.
+        let levels = &mut scratch.levels;
+        levels.resize_with(finish.levels() + 1, Vec::new);
+        for l in levels.iter_mut() {
+            l.clear();
+            l.resize(pw, 0);
+        }
+        let prefix = &mut scratch.prefix;
+        prefix.clear();
+        if matches!(finish, Finish::Prefix) {
+            prefix.resize(pw + 1, 0);
+        }
+        {
+            let col = &mut levels[0][rx..rx + w];
+            for k in 0..kh {
+                let r = (k as i64 - ry as i64).clamp(0, h as i64 - 1) as usize;
+                for (c, &p) in col.iter_mut().zip(src.row(r)) {
+                    *c += u16::from(p);
                 }
             }
-            neighbourhood(vcode, kc, hcode, tmp);
-            hcode[const_chunks..].fill(MIXED);
-            plan_segments(hcode, &constant, w, segments);
-        } else {
-            segments.push((0, w, None));
+            pad(&mut levels[0], rx, w);
         }
-        for y in y0..y1 {
-            if y > 0 {
-                let add = (y + ry).min(h - 1);
-                let sub = (y - 1).saturating_sub(ry);
-                if add != sub {
-                    let (ra, rs) = (src.row(add), src.row(sub));
-                    update_columns(ra, rs, &mut levels[0][rx..rx + w]);
-                    pad(&mut levels[0], rx, w);
+
+        let [vcode, hcode, tmp] = &mut scratch.chunks;
+        for v in [&mut *vcode, &mut *hcode, &mut *tmp] {
+            v.clear();
+            v.resize(nch, MIXED);
+        }
+        let segments = &mut scratch.segments;
+        // Chunks whose output may come from the table (none beyond `vec_end`, see MeanRule).
+        let const_chunks =
+            (vec_end / CHUNK).min(nch) + usize::from(vec_end >= w && !w.is_multiple_of(CHUNK));
+        for y0 in (0..h).step_by(TILE_ROWS) {
+            let y1 = (y0 + TILE_ROWS).min(h);
+            // The source rows the windows of output rows y0..y1 cover.
+            let (ea, eb) = (y0.saturating_sub(ry), (y1 - 1 + ry).min(h - 1));
+            segments.clear();
+            // A probed row without a constant chunk makes every window of these rows busy.
+            let probe = (ea + eb) / 2;
+            if classes.classify(src, probe) {
+                // Per chunk: the value common to all source rows of the windows, then to the chunks
+                // the windows reach on either side.
+                vcode.copy_from_slice(classes.row(probe));
+                for r in ea..=eb {
+                    classes.classify(src, r);
+                    for (v, &c) in vcode.iter_mut().zip(classes.row(r)) {
+                        *v = if *v == c { c } else { MIXED };
+                    }
                 }
+                neighbourhood(vcode, kc, hcode, tmp);
+                hcode[const_chunks..].fill(MIXED);
+                plan_segments(hcode, &constant, w, segments);
+            } else {
+                segments.push((0, w, None));
             }
-            let line = &mut out[y * stride..][..w];
-            let srow = src.row(y);
-            for &(x0, x1, fill) in segments.iter() {
-                match fill {
-                    Some(v) => line[x0..x1].fill(v),
-                    None => dense_range(
-                        levels,
-                        prefix,
-                        &finish,
-                        &row_params,
-                        x0,
-                        &srow[x0..x1],
-                        &mut line[x0..x1],
-                    ),
+            for y in y0..y1 {
+                if y > 0 {
+                    let add = (y + ry).min(h - 1);
+                    let sub = (y - 1).saturating_sub(ry);
+                    if add != sub {
+                        let (ra, rs) = (src.row(add), src.row(sub));
+                        update_columns(ra, rs, &mut levels[0][rx..rx + w]);
+                        pad(&mut levels[0], rx, w);
+                    }
+                }
+                let line = &mut out[y * stride..][..w];
+                let srow = src.row(y);
+                for &(x0, x1, fill) in segments.iter() {
+                    match fill {
+                        Some(v) => line[x0..x1].fill(v),
+                        None => dense_range(
+                            levels,
+                            prefix,
+                            &finish,
+                            &row_params,
+                            x0,
+                            &srow[x0..x1],
+                            &mut line[x0..x1],
+                        ),
+                    }
                 }
             }
         }
+        true
     }
-    true
 }
 
 /// Splits a row into segments `(x0, x1, fill)`: runs of at least [`MIN_CONST_RUN`] chunks whose

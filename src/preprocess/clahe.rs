@@ -208,6 +208,15 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         // Each table is exactly 256 bytes; the conversion cannot fail.
         luts[k..k + 256].try_into().unwrap_or(&[0u8; 256])
     };
+    // The tables of the four tiles around a pixel: (r1, c1), (r1, c2), (r2, c1), (r2, c2).
+    let corner_luts = |(r1, r2): (usize, usize), (c1, c2): (usize, usize)| {
+        [
+            lut_at(r1, c1),
+            lut_at(r1, c2),
+            lut_at(r2, c1),
+            lut_at(r2, c2),
+        ]
+    };
     // The tile rows either side of image row y: band t1 + 1 = 0..=ty (t1 = ⌊y/th − 0.5⌋).
     let band_rows = |band: usize| -> (usize, usize) {
         let t1 = band as i64 - 1;
@@ -221,12 +230,7 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         for band in 0..=ty {
             let (r1, r2) = band_rows(band);
             for &(_, _, c1, c2) in &runs {
-                let (l11, l12, l21, l22) = (
-                    lut_at(r1, c1),
-                    lut_at(r1, c2),
-                    lut_at(r2, c1),
-                    lut_at(r2, c2),
-                );
+                let [l11, l12, l21, l22] = corner_luts((r1, r2), (c1, c2));
                 t.extend((0..256).map(|v| u32::from_le_bytes([l11[v], l12[v], l21[v], l22[v]])));
             }
         }
@@ -269,12 +273,7 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         let (g12, rest) = rest.split_at_mut(w);
         let (g21, g22) = rest.split_at_mut(w);
         for &(start, end, c1, c2) in &runs {
-            let (l11, l12, l21, l22) = (
-                lut_at(r1, c1),
-                lut_at(r1, c2),
-                lut_at(r2, c1),
-                lut_at(r2, c2),
-            );
+            let [l11, l12, l21, l22] = corner_luts((r1, r2), (c1, c2));
             for x in start..end {
                 let v = usize::from(row[x]);
                 g11[x] = l11[v];
