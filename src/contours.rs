@@ -307,7 +307,9 @@ impl ContourFinder {
     /// ends there, set to background. No other border changes: no pixel of another component
     /// is 8-adjacent to it, so no other trace reads it, and the scan's events on it vanish
     /// with it. On noisy adaptive-threshold images most contours are such specks
-    /// (`benches/contours.rs`, `finder_visit_quads`).
+    /// (`benches/contours.rs`, `finder_visit_quads`), and most specks single pixels: those are
+    /// found for a whole 64-column block at once from the masks of the rows above, at and
+    /// below it, and simply left out of the scan's events (`Tracer::isolated`).
     pub fn visit_written<F: FnMut(&[Point])>(
         &mut self,
         min_len: usize,
@@ -510,7 +512,12 @@ impl<'a> Tracer<'a> {
             let mut carry = 0u64;
             let mut base = 0usize;
             while base <= last {
-                let nz = foreground_mask(&self.labels[row0 + base..row0 + pw]);
+                let mut nz = foreground_mask(&self.labels[row0 + base..row0 + pw]);
+                if self.small > 0 && nz != 0 {
+                    // Single-pixel specks (most of them) settled for the whole block at once:
+                    // left foreground and dropped from the events (see `isolated`).
+                    nz &= !self.isolated(row0, base, nz);
+                }
                 let shifted = (nz << 1) | carry;
                 carry = nz >> 63;
                 let mut events = (nz ^ shifted) & columns_up_to(last - base);
@@ -556,6 +563,43 @@ impl<'a> Tracer<'a> {
                 }
             }
         }
+    }
+
+    /// Bit `j` set iff the pixel at column `base + j` of the row starting at label index `row0`
+    /// is foreground (`nz`, that block's mask) and none of its eight neighbours is.
+    ///
+    /// Such a pixel is a component of one pixel, so with `small ≥ 1` it has no contour to
+    /// visit. Instead of being erased it can be left as it is, if the scan drops its two
+    /// events (the start of its run and the background pixel after it): no trace and no fill
+    /// of another component reads it (it is adjacent to none), and the rows below never
+    /// start anything on it. The labels read here tell what was foreground in the binary
+    /// image wherever it matters: marks stay nonzero, and a neighbour set to background by
+    /// an erased speck would have made this pixel part of that speck, erased too.
+    #[inline]
+    fn isolated(&self, row0: usize, base: usize, nz: u64) -> u64 {
+        let (l, pw) = (&*self.labels, self.pw);
+        let (above, below) = (row0 - pw, row0 + pw);
+        let bit = |i: usize| u64::from(l[i] != BG);
+        // First the pixels alone in their row, which needs no other row.
+        let beside = |m: u64, left: u64, right: u64| m << 1 | left | m >> 1 | right << 63;
+        let (row_left, row_right) = (
+            if base > 0 { bit(row0 + base - 1) } else { 0 },
+            if base + 64 < pw {
+                bit(row0 + base + 64)
+            } else {
+                0
+            },
+        );
+        let alone = nz & !beside(nz, row_left, row_right);
+        if alone == 0 {
+            return 0;
+        }
+        let vertical =
+            foreground_mask(&l[above + base..row0]) | foreground_mask(&l[below + base..below + pw]);
+        let column = |c: usize| bit(above + c) | bit(below + c);
+        let left = if base > 0 { column(base - 1) } else { 0 };
+        let right = if base + 64 < pw { column(base + 64) } else { 0 };
+        alone & !(vertical | beside(vertical, left, right))
     }
 
     /// Follows the border that starts at label index `i0` (image point `x0, y0`), marking it,
@@ -646,23 +690,55 @@ fn columns_up_to(k: usize) -> u64 {
 /// zero).
 #[inline]
 fn foreground_mask(row: &[u8]) -> u64 {
-    if let Some(block) = row.get(..64) {
-        let mut words = [0u64; 8];
-        for (w, c) in words.iter_mut().zip(block.chunks_exact(8)) {
-            *w = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
-        }
-        if words.iter().fold(0, |a, &w| a | w) == 0 {
-            return 0;
-        }
-        words
-            .iter()
-            .enumerate()
-            .fold(0, |m, (k, &w)| m | byte_flags(w) << (8 * k))
+    if let Some(block) = row.first_chunk::<64>() {
+        block_mask(block)
     } else {
         let mut padded = [0u8; 64];
         padded[..row.len()].copy_from_slice(row);
-        foreground_mask(&padded)
+        block_mask(&padded)
     }
+}
+
+/// [`foreground_mask`] of a whole block: on x86-64 with SSE2 (part of its baseline, so always
+/// there; `pulp` holds the safe wrappers) sixteen bytes per compare and `pmovmskb`, elsewhere
+/// eight per `u64` ([`byte_flags`]). Both give the same bits (test `foreground_masks`).
+#[inline(always)]
+fn block_mask(block: &[u8; 64]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(sse2) = pulp::core_arch::x86::Sse2::try_new() {
+        return block_mask_sse2(sse2, block);
+    }
+    block_mask_words(block)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn block_mask_sse2(sse2: pulp::core_arch::x86::Sse2, block: &[u8; 64]) -> u64 {
+    use core::arch::x86_64::__m128i;
+    let zero = sse2._mm_setzero_si128();
+    let mut mask = 0u64;
+    for (k, chunk) in block.chunks_exact(16).enumerate() {
+        let bytes: [u8; 16] = chunk.try_into().expect("16-byte chunk");
+        let v: __m128i = pulp::cast(bytes);
+        let zeros = sse2._mm_movemask_epi8(sse2._mm_cmpeq_epi8(v, zero)) as u32;
+        mask |= u64::from(!zeros & 0xFFFF) << (16 * k);
+    }
+    mask
+}
+
+#[inline(always)]
+fn block_mask_words(block: &[u8; 64]) -> u64 {
+    let mut words = [0u64; 8];
+    for (w, c) in words.iter_mut().zip(block.chunks_exact(8)) {
+        *w = u64::from_le_bytes(c.try_into().expect("8-byte chunk"));
+    }
+    if words.iter().fold(0, |a, &w| a | w) == 0 {
+        return 0;
+    }
+    words
+        .iter()
+        .enumerate()
+        .fold(0, |m, (k, &w)| m | byte_flags(w) << (8 * k))
 }
 
 /// Bit `i` set iff byte `i` of `w` (little-endian) is nonzero.
@@ -707,6 +783,24 @@ mod tests {
             }
         }
         assert_eq!(foreground_mask(&[]), 0);
+        // The SIMD and the word-wise forms agree (a xorshift stream of sparse and dense blocks).
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for round in 0..2000 {
+            let mut block = [0u8; 64];
+            for b in &mut block {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                *b = if (state >> 8) % 8 < round % 9 {
+                    state as u8 | 1
+                } else {
+                    0
+                };
+            }
+            let expected = (0..64).fold(0u64, |m, j| m | u64::from(block[j] != 0) << j);
+            assert_eq!(block_mask_words(&block), expected);
+            assert_eq!(block_mask(&block), expected);
+        }
         assert_eq!(columns_up_to(0), 1);
         assert_eq!(columns_up_to(62), u64::MAX >> 1);
         assert_eq!(columns_up_to(63), u64::MAX);

@@ -61,8 +61,6 @@ pub fn approx_poly_dp_into(
     }
     let src = points;
     let eps = epsilon * epsilon;
-    // Image coordinates: step 1 can search on integers (see `Farthest`).
-    let small = coordinates_below_2_15(src);
     let next = |i: usize| if i + 1 >= count { 0 } else { i + 1 };
 
     // Slices are (start, end) index pairs.
@@ -81,6 +79,8 @@ pub fn approx_poly_dp_into(
     }
 
     if is_closed {
+        // Image coordinates: step 1 can search on integers (see `Farthest`).
+        let small = coordinates_below_2_15(src);
         // 1. Approximately the two farthest points.
         right_start = 0;
         let mut pos = 0usize;

@@ -34,6 +34,29 @@ fn sparse(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Val
     })
 }
 
+/// [`ContourFinder::visit_written`] on `img` written into the finder's buffer visits (in reverse)
+/// exactly the contours `find_contours_filtered(img, lo, hi)` keeps.
+fn check_visited(img: &GrayImage, lo: usize, hi: usize) -> Result<(), TestCaseError> {
+    let kept = find_contours_filtered(img, lo, hi).unwrap();
+    let mut finder = ContourFinder::new();
+    let (w, h) = img.dimensions();
+    let buf = finder.padded_buffer(w, h).unwrap();
+    for (y, row) in img.as_raw().chunks_exact(w.max(1) as usize).enumerate() {
+        for (x, &v) in row.iter().enumerate() {
+            buf[(y + 1) * (w as usize + 2) + x + 1] = if v != 0 { 255 } else { 0 };
+        }
+    }
+    let mut seen: Vec<Vec<Point>> = Vec::new();
+    let n = finder
+        .visit_written(lo, hi, |c| seen.push(c.to_vec()))
+        .unwrap();
+    prop_assert!(n <= kept.total_found());
+    seen.reverse();
+    let expected: Vec<Vec<Point>> = kept.iter().map(|c| c.to_vec()).collect();
+    prop_assert_eq!(seen, expected);
+    Ok(())
+}
+
 /// `find_contours_filtered(img, lo, hi)` is the subsequence of `find_contours(img)` with
 /// `lo <= len <= hi`, with OpenCV's indices.
 fn check_filtered(img: &GrayImage, lo: usize, hi: usize) -> Result<(), TestCaseError> {
@@ -134,22 +157,16 @@ proptest! {
     /// erased untraced, hence `lo` up to 80: components of up to 19 pixels).
     #[test]
     fn written_and_visited_equals_filtered(img in binary(40), lo in 0usize..80, span in 0usize..200) {
-        let hi = lo + span;
-        let kept = find_contours_filtered(&img, lo, hi).unwrap();
-        let mut finder = ContourFinder::new();
-        let (w, h) = img.dimensions();
-        let buf = finder.padded_buffer(w, h).unwrap();
-        for (y, row) in img.as_raw().chunks_exact(w.max(1) as usize).enumerate() {
-            for (x, &v) in row.iter().enumerate() {
-                buf[(y + 1) * (w as usize + 2) + x + 1] = if v != 0 { 255 } else { 0 };
-            }
-        }
-        let mut seen: Vec<Vec<Point>> = Vec::new();
-        let n = finder.visit_written(lo, hi, |c| seen.push(c.to_vec())).unwrap();
-        prop_assert!(n <= kept.total_found());
-        seen.reverse();
-        let expected: Vec<Vec<Point>> = kept.iter().map(|c| c.to_vec()).collect();
-        prop_assert_eq!(seen, expected);
+        check_visited(&img, lo, lo + span)?;
+    }
+
+    /// The same on wide sparse images, where single pixels (settled a block at a time from the
+    /// row masks) and small specks sit on both sides of the 64-column block edges.
+    #[test]
+    fn written_and_visited_equals_filtered_across_blocks(
+        img in sparse(60..260, 1..12), lo in 0usize..40, span in 0usize..60,
+    ) {
+        check_visited(&img, lo, lo + span)?;
     }
 
     #[test]
