@@ -446,17 +446,7 @@ impl<'a> Tracer<'a> {
     /// pixels, sets it to background and returns true; otherwise leaves the labels as they were.
     fn erase_if_small(&mut self, i0: usize) -> bool {
         let labels = &mut *self.labels;
-        let pw = self.pw;
-        // `i0` is its component's first pixel in raster order, so its neighbours above and to
-        // the left are background; most specks are single pixels, settled by the other four.
-        if labels[i0 + 1] != FG
-            && labels[i0 + pw - 1] != FG
-            && labels[i0 + pw] != FG
-            && labels[i0 + pw + 1] != FG
-        {
-            labels[i0] = BG;
-            return true;
-        }
+        // No single pixel comes here: the scan leaves those out of its events (`isolated`).
         let fill = &mut self.fill;
         let k = self.small;
         fill[0] = i0;
