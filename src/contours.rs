@@ -448,27 +448,41 @@ impl<'a> Tracer<'a> {
         let labels = &mut *self.labels;
         // No single pixel comes here: the scan leaves those out of its events (`isolated`).
         let fill = &mut self.fill;
-        let k = self.small;
+        let (off, k) = (&self.off, self.small);
+        // Adds `j` if it is unfilled foreground; false if that would make more than `k`.
+        #[inline(always)]
+        fn take(labels: &mut [u8], fill: &mut [usize], n: &mut usize, k: usize, j: usize) -> bool {
+            if labels[j] == FG {
+                if *n == k {
+                    return false;
+                }
+                labels[j] = FILLING;
+                fill[*n] = j;
+                *n += 1;
+            }
+            true
+        }
         fill[0] = i0;
         labels[i0] = FILLING;
-        let (mut n, mut head) = (1usize, 0usize);
-        while head < n {
+        let mut n = 1usize;
+        // The first pixel's neighbours above it and to its left are background (it is first
+        // in raster order), so only E, SW, S and SE can add to it.
+        let mut complete = [0, 5, 6, 7]
+            .iter()
+            .all(|&d| take(labels, fill, &mut n, k, i0.wrapping_add_signed(off[d])));
+        let mut head = 1usize;
+        while complete && head < n {
             let i = fill[head];
             head += 1;
-            for &o in &self.off[..8] {
-                let j = i.wrapping_add_signed(o);
-                if labels[j] == FG {
-                    if n == k {
-                        for &p in &fill[..n] {
-                            labels[p] = FG;
-                        }
-                        return false;
-                    }
-                    labels[j] = FILLING;
-                    fill[n] = j;
-                    n += 1;
-                }
+            complete = off[..8]
+                .iter()
+                .all(|&o| take(labels, fill, &mut n, k, i.wrapping_add_signed(o)));
+        }
+        if !complete {
+            for &p in &fill[..n] {
+                labels[p] = FG;
             }
+            return false;
         }
         for &p in &fill[..n] {
             labels[p] = BG;
