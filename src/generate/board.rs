@@ -97,42 +97,64 @@ fn cv_round(v: f32) -> i64 {
     v.round_ties_even() as i64
 }
 
-/// Every marker's placement in a `cols × rows` box, as `Board::Impl::generateImage` computes it
-/// (`float` arithmetic throughout; `norm` of a `Point2f` in double, then stored as `float`).
-fn placements(rig: &Rig, cols: u32, rows: u32) -> Vec<Placement> {
-    let corners = rig.markers().iter().flat_map(|m| m.corners.iter());
-    let (mut min_x, mut max_x, mut min_y, mut max_y) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for c in corners {
-        let (x, y) = (c[0] as f32, c[1] as f32);
-        min_x = min_x.min(x);
-        max_x = max_x.max(x);
-        min_y = min_y.min(y);
-        max_y = max_y.max(y);
+/// The board's markers as fractions of its extent, per axis (`(p − min) / size` in `float`, as
+/// `Board::Impl::generateImage` computes them before scaling to the box): corners 0, 1 and 2.
+struct Layout {
+    markers: Vec<[(f32, f32); 3]>,
+}
+
+impl Layout {
+    fn new(rig: &Rig) -> Self {
+        let corners = rig.markers().iter().flat_map(|m| m.corners.iter());
+        let (mut min_x, mut max_x, mut min_y, mut max_y) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+        for c in corners {
+            let (x, y) = (c[0] as f32, c[1] as f32);
+            min_x = min_x.min(x);
+            max_x = max_x.max(x);
+            min_y = min_y.min(y);
+            max_y = max_y.max(y);
+        }
+        let (size_x, size_y) = (max_x - min_x, max_y - min_y);
+        let unit = |c: &[f64; 3]| {
+            (
+                (c[0] as f32 - min_x) / size_x,
+                (c[1] as f32 - min_y) / size_y,
+            )
+        };
+        let markers = rig
+            .markers()
+            .iter()
+            .map(|m| {
+                [
+                    unit(&m.corners[0]),
+                    unit(&m.corners[1]),
+                    unit(&m.corners[2]),
+                ]
+            })
+            .collect();
+        Layout { markers }
     }
-    let size_x = max_x - min_x;
-    let size_y = max_y - min_y;
-    let (cols, rows) = (cols as f32, rows as f32);
-    let to_box = |c: &[f64; 3]| {
-        let (px, py) = (c[0] as f32 - min_x, c[1] as f32 - min_y);
-        ((px / size_x) * cols, (py / size_y) * rows)
-    };
-    let norm = |a: (f32, f32), b: (f32, f32)| {
-        let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
-        (dx * dx + dy * dy).sqrt() as f32
-    };
-    rig.markers()
-        .iter()
-        .map(|m| {
-            let c0 = to_box(&m.corners[0]);
-            let c1 = to_box(&m.corners[1]);
-            let c2 = to_box(&m.corners[2]);
+
+    /// Every marker's placement in a `cols × rows` box (`float` arithmetic throughout; `norm`
+    /// of a `Point2f` in double, then stored as `float`).
+    fn placements(&self, cols: u32, rows: u32) -> impl Iterator<Item = Placement> + '_ {
+        let (cols, rows) = (cols as f32, rows as f32);
+        let to_box = move |(u, v): (f32, f32)| (u * cols, v * rows);
+        self.markers.iter().map(move |m| {
+            let [c0, c1, c2] = m.map(to_box);
             Placement {
                 x: cv_round(c0.0),
                 y: cv_round(c0.1),
                 side: cv_round(norm(c0, c1)).min(cv_round(norm(c0, c2))),
             }
         })
-        .collect()
+    }
+}
+
+/// `cv::norm(b − a)` of two `Point2f`, stored as `float`.
+fn norm(a: (f32, f32), b: (f32, f32)) -> f32 {
+    let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+    (dx * dx + dy * dy).sqrt() as f32
 }
 
 fn check_size(width: u32, height: u32, margin: u32) -> Result<(u32, u32), Error> {
@@ -225,7 +247,7 @@ fn draw_grid(
     border_bits: u32,
 ) -> Result<GrayImage, Error> {
     let (cols, rows) = check_size(width, height, margin)?;
-    let places = placements(rig, cols, rows);
+    let places: Vec<Placement> = Layout::new(rig).placements(cols, rows).collect();
     if let Some(p) = places.iter().find(|p| !fits(p, cols, rows)) {
         let hint = match min_height_of(dict, board, rig, width, margin, border_bits) {
             Some(h) => format!("at {width} pixels wide it needs a height of at least {h}"),
@@ -278,6 +300,15 @@ pub fn min_board_height(
 }
 
 /// [`min_board_height`] of `board`, whose layout is `rig` (the ids do not matter).
+///
+/// The search runs upwards over the box height and is bounded by the board's geometry, so a
+/// width that no height fits is answered at once rather than after a million trials. A
+/// marker's top edge (corners 0 and 1, which share their `float` y in every grid board) sets
+/// its x and `s₀₁ = cvRound(|c₁ − c₀|)` from the width alone, and its side is
+/// `min(s₀₁, s₀₂) ≤ s₀₁`. So a marker with x < 0 or `s₀₁` below its cell count never fits;
+/// and one with `x + s₀₁ > cols` fits at no height where its diagonal `s₀₂` exceeds `s₀₁`
+/// (there the side is `s₀₁`), which holds for good once its box height `|c₂.y − c₀.y|`, that
+/// grows with the rows, reaches `s₀₁ + 1`.
 fn min_height_of(
     dict: &Dictionary,
     board: &GridBoard,
@@ -293,17 +324,48 @@ fn min_height_of(
     // at least (side − ½)·h/L, i.e. above cols·h/w − h/L (less a pixel for the roundings).
     let low = (f64::from(cols) * h / w - h / board.marker_length).floor() - 2.0;
     let start = low.clamp(1.0, f64::from(u32::MAX)) as u32;
-    let t = (dict.marker_size() as u32).saturating_add(2 * border_bits);
-    (start..)
+    let t = i64::from((dict.marker_size() as u32).saturating_add(2 * border_bits));
+    let layout = Layout::new(rig);
+    let last = rows_worth_trying(&layout, cols, t)?;
+    (start..=last.max(start))
         .take(1 << 20)
         .map(|rows| (rows, rows.checked_add(2 * margin)))
         .take_while(|(_, h)| h.is_some_and(|h| u64::from(width) * u64::from(h) <= MAX_BOARD_PIXELS))
         .find(|&(rows, _)| {
-            placements(rig, cols, rows)
-                .iter()
-                .all(|p| fits(p, cols, rows) && p.side >= i64::from(t))
+            layout
+                .placements(cols, rows)
+                .all(|p| fits(&p, cols, rows) && p.side >= t)
         })
         .and_then(|(_, h)| h)
+}
+
+/// The largest box height (rows) at which `layout`, `cols` wide, may still fit with markers of
+/// at least `t` pixels, or `None` if it fits at no height (see [`min_height_of`]).
+fn rows_worth_trying(layout: &Layout, cols: u32, t: i64) -> Option<u32> {
+    let cols_f = cols as f32;
+    let mut last = u32::MAX;
+    for [c0, c1, c2] in &layout.markers {
+        if c0.1 != c1.1 {
+            continue; // not a grid board's marker: no bound from it
+        }
+        let (x0, x1) = (c0.0 * cols_f, c1.0 * cols_f);
+        let (x, s01) = (cv_round(x0), cv_round(norm((x0, 0.0), (x1, 0.0))));
+        if x < 0 || s01 < t {
+            return None;
+        }
+        if x + s01 > i64::from(cols) {
+            // |c₂.y − c₀.y| in float is at least (k − 2⁻²²)·rows for rows < 2²⁸ (each of
+            // rows→float, the two products and the difference is within 2⁻²⁴ relative, and the
+            // fractions are at most 1); the norm is at least that, so cvRound of it exceeds s₀₁
+            // from rows ≥ (s₀₁ + 1)/(k − 2⁻²²) on.
+            let k = (f64::from(c2.1) - f64::from(c0.1)).abs() - 2f64.powi(-22);
+            if k > 2f64.powi(-22) {
+                let beyond = ((s01 + 1) as f64 / k).ceil();
+                last = last.min(beyond.min(f64::from(u32::MAX)) as u32);
+            }
+        }
+    }
+    Some(last)
 }
 
 /// The image size that draws `board` at `px_per_unit` pixels per board unit (e.g. per metre)
@@ -333,8 +395,9 @@ pub fn board_size_at_scale(
     let (width, height) = (px(w)?, px(h)?);
     let (cols, rows) = check_size(width, height, margin)?;
     let t = i64::from(dict.marker_size() as u32 + 2 * border_bits);
+    let layout = Layout::new(&rig);
     for extra in 0..16 {
-        let places = placements(&rig, cols, rows + extra);
+        let places: Vec<Placement> = layout.placements(cols, rows + extra).collect();
         if places.iter().all(|p| fits(p, cols, rows + extra)) {
             if let Some(small) = places.iter().find(|p| p.side < t) {
                 return Err(Error::InvalidArgument(format!(
@@ -483,6 +546,81 @@ mod tests {
         assert!(err.to_string().contains(&format!("at least {h}")), "{err}");
         assert!(board_image(dict, &board(), 600, h, 0, 1).is_ok());
         assert!(board_image(dict, &board(), 600, h - 1, 0, 1).is_err());
+    }
+
+    /// The smallest image height in `1..=up_to` at which the board draws, trying every one.
+    fn min_height_by_trial(
+        dict: &Dictionary,
+        board: &GridBoard,
+        width: u32,
+        margin: u32,
+        border_bits: u32,
+        up_to: u32,
+    ) -> Option<u32> {
+        (1..=up_to).find(|&h| board_image(dict, board, width, h, margin, border_bits).is_ok())
+    }
+
+    #[test]
+    fn the_bounded_height_search_finds_what_trying_every_height_finds() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let layouts = [
+            (1, 1, 0.04, 0.01),
+            (2, 3, 0.05, 0.0125),
+            (3, 2, 0.03, 0.02),
+            (2, 2, 0.04, 0.0), // no gap: odd widths put half pixels on both sides of the seam
+            (4, 1, 0.1, 0.001),
+            (1, 4, 0.02, 0.03),
+            (5, 7, 0.04, 0.01),
+        ];
+        let (mut found, mut none) = (0, 0);
+        for (mx, my, length, gap) in layouts {
+            let board = GridBoard {
+                markers_x: mx,
+                markers_y: my,
+                marker_length: length,
+                separation: gap,
+                first_id: 0,
+            };
+            let (w, h) = board.extent();
+            for width in (8..=60).chain([61, 97, 121, 200, 333, 401]) {
+                for (margin, border_bits) in [(0, 1), (3, 2)] {
+                    // Twice the proportional height, and more: every fit lies far below.
+                    let up_to = (2.0 * f64::from(width) * h / w) as u32 + 40;
+                    let fast = min_board_height(dict, &board, width, margin, border_bits);
+                    let trial =
+                        min_height_by_trial(dict, &board, width, margin, border_bits, up_to);
+                    assert_eq!(fast, trial, "{board:?} {width} px wide, margin {margin}");
+                    if fast.is_some() {
+                        found += 1;
+                    } else {
+                        none += 1;
+                    }
+                }
+            }
+        }
+        // Both answers occur, the second from tiny markers and from half pixels at seams.
+        assert!(found > 300 && none > 100, "{found} fit, {none} do not");
+    }
+
+    #[test]
+    fn a_width_no_height_fits_is_told_so() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        // 30 px for 0.24 m: markers of 5 px, fewer than their 6 cells, at any height.
+        assert_eq!(min_board_height(dict, &board(), 30, 0, 1), None);
+        let err = board_image(dict, &board(), 30, 20, 0, 1).unwrap_err();
+        assert!(err.to_string().contains("no height fits"), "{err}");
+        // Two markers with no gap, 11 px: both are 5.5 px from the seam, and cvRound (half to
+        // even) makes the right one 6 px wide at x = 6, a pixel past the box, at every height
+        // where the width sets its side.
+        let seam = GridBoard {
+            markers_x: 2,
+            markers_y: 1,
+            marker_length: 0.04,
+            separation: 0.0,
+            first_id: 0,
+        };
+        assert_eq!(min_board_height(dict, &seam, 11, 0, 1), None);
+        assert_eq!(min_board_height(dict, &seam, 12, 0, 1), Some(6));
     }
 
     #[test]
