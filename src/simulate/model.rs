@@ -209,7 +209,7 @@ impl MarkerModel {
     pub fn intersect(&self, o: V3, d: V3, t_min: f64, t_max: f64) -> Option<Hit> {
         match self.kind {
             MarkerKind::Flat => self.intersect_flat(o, d, t_min, t_max),
-            MarkerKind::Binary3d(e) => self.intersect_3d(&e, o, d, t_min, t_max),
+            MarkerKind::Binary3d(e) => self.intersect_3d(&e, o, d, t_min, t_max, Cull::Yes),
         }
     }
 
@@ -236,10 +236,26 @@ impl MarkerModel {
         })
     }
 
-    fn intersect_3d(&self, e: &Enclosure, o: V3, d: V3, t_min: f64, t_max: f64) -> Option<Hit> {
+    /// The first hit on a 3D marker; `cull` skips what the ray cannot reach (the same hits
+    /// either way: `Cull::No` is the tests' reference).
+    fn intersect_3d(
+        &self,
+        e: &Enclosure,
+        o: V3,
+        d: V3,
+        t_min: f64,
+        t_max: f64,
+        cull: Cull,
+    ) -> Option<Hit> {
         let h = self.side / 2.0;
         let inner = inner_radius(e, h);
         let outer = inner + e.wall;
+        // Most rays of a frame pass beside the marker: they miss a box around every surface
+        // below, so none of them can be hit (the box has a margin far above rounding errors,
+        // so the rays kept find exactly what they found without it).
+        if cull == Cull::Yes && misses_box(e, outer, o, d, t_min, t_max) {
+            return None;
+        }
         let mut best: Option<Hit> = None;
         let mut take = |hit: Hit| {
             if hit.t > t_min && hit.t < t_max && best.is_none_or(|b| hit.t < b.t) {
@@ -280,11 +296,7 @@ impl MarkerModel {
                     }
                 }
             }
-            Some(period) => {
-                for hit in relief_hits(e, inner, period, o, d) {
-                    take(hit);
-                }
-            }
+            Some(period) => relief_hits(e, inner, period, o, d, cull, &mut take),
         }
         // Leaving the inner outline while between the back wall and the plate: an inside wall.
         if let Some((t, n)) = prism_exit(e.shape, inner, o, d) {
@@ -419,12 +431,40 @@ fn prism_entry(shape: EnclosureShape, r: f64, o: V3, d: V3) -> Option<(f64, V3)>
 
 /// Intersections with the back wall's triangular relief: ridges along `x` of the given period
 /// and half that height, their feet on the back wall, apexes towards the plate.
-fn relief_hits(e: &Enclosure, inner: f64, period: f64, o: V3, d: V3) -> Vec<Hit> {
+/// Whether the ray caster skips surfaces a ray cannot reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Cull {
+    Yes,
+    #[cfg_attr(not(test), allow(dead_code))]
+    No,
+}
+
+/// Each hit goes to `take`, in order of the ridges along `y`.
+fn relief_hits(
+    e: &Enclosure,
+    inner: f64,
+    period: f64,
+    o: V3,
+    d: V3,
+    cull: Cull,
+    take: &mut impl FnMut(Hit),
+) {
     let height = period / 2.0;
     let base = -e.depth;
-    let mut hits = Vec::new();
     let k_max = (inner / period).ceil() as i64;
-    for k in -k_max..k_max {
+    // A hit lies between the relief's feet and apexes (z in [base, base + height]): only the
+    // ridges within a period of where the ray crosses that slab can be hit.
+    let (mut k_from, mut k_to) = (-k_max, k_max);
+    if cull == Cull::Yes && d.z.abs() > EPS {
+        let y_at = |z: f64| o.y + d.y * ((z - o.z) / d.z);
+        let (ya, yb) = (y_at(base), y_at(base + height));
+        let (lo, hi) = ((ya.min(yb) / period).floor(), (ya.max(yb) / period).floor());
+        if lo.is_finite() && hi.is_finite() {
+            k_from = k_from.max((lo - 1.0).max(-1e15) as i64);
+            k_to = k_to.min((hi + 2.0).min(1e15) as i64);
+        }
+    }
+    for k in k_from..k_to {
         let y0 = k as f64 * period;
         let ym = y0 + period / 2.0;
         // Two facets: from (y0, base) up to (ym, base + height), and down to (y0 + period, base).
@@ -445,14 +485,41 @@ fn relief_hits(e: &Enclosure, inner: f64, period: f64, o: V3, d: V3) -> Vec<Hit>
             if p.y < ya.min(yb) || p.y > ya.max(yb) || !inside(e.shape, inner, p.x, p.y) {
                 continue;
             }
-            hits.push(Hit {
+            take(Hit {
                 t,
                 normal: facing(n, d),
                 surface: Surface::Interior,
             });
         }
     }
-    hits
+}
+
+/// Whether the ray `o + t·d`, `t` in `(t_min, t_max)`, misses the box that holds every surface
+/// of a 3D marker whose enclosure's outer outline has size `outer`: `|x|, |y|` up to the
+/// outline's circumradius (at most `outer·2/√3`, the hexagon's) and `z` from behind the
+/// enclosure to the plate (or the relief's apexes), widened by 1 % and 1 µm.
+fn misses_box(e: &Enclosure, outer: f64, o: V3, d: V3, t_min: f64, t_max: f64) -> bool {
+    let r = outer * 1.2 + 1e-6;
+    let back = e.depth + e.wall;
+    let apex = e.relief_period.map_or(0.0, |p| p / 2.0 - e.depth).max(0.0);
+    let margin = 0.01 * (back + apex) + 1e-6;
+    let (mut enter, mut exit) = (t_min, t_max);
+    for (o, d, lo, hi) in [
+        (o.x, d.x, -r, r),
+        (o.y, d.y, -r, r),
+        (o.z, d.z, -back - margin, apex + margin),
+    ] {
+        if d.abs() < EPS {
+            if o < lo || o > hi {
+                return true;
+            }
+            continue;
+        }
+        let (a, b) = ((lo - o) / d, (hi - o) / d);
+        enter = enter.max(a.min(b));
+        exit = exit.min(a.max(b));
+    }
+    enter > exit // (a NaN bound culls nothing)
 }
 
 /// `t` where the ray meets the plane `z = z0`, if it is not parallel.
@@ -472,6 +539,57 @@ mod tests {
     fn model(kind: MarkerKind) -> MarkerModel {
         // A 2×2 code: white, black / black, white.
         MarkerModel::new(&[1, 0, 0, 1], 2, 1, 0.4, kind)
+    }
+
+    #[test]
+    fn culling_keeps_every_hit_of_a_3d_marker() {
+        use crate::simulate::rng::Rng;
+        let mut rng = Rng::new(11);
+        let mut hits = 0;
+        for shape in EnclosureShape::ALL {
+            for relief in [None, Some(0.02), Some(0.3)] {
+                let e = Enclosure {
+                    shape,
+                    relief_period: relief,
+                    ..Enclosure::default()
+                };
+                let m = model(MarkerKind::Binary3d(e));
+                for _ in 0..4000 {
+                    // Origins around and in front of the marker, directions all round (grazing
+                    // ones included), some rays starting inside the enclosure.
+                    let o = V3::new(
+                        rng.uniform(-0.8, 0.8),
+                        rng.uniform(-0.8, 0.8),
+                        rng.uniform(-0.3, 1.5),
+                    );
+                    // Half aimed at the enclosure, half anywhere.
+                    let mut d = if rng.chance(0.5) {
+                        V3::new(
+                            rng.uniform(-0.4, 0.4),
+                            rng.uniform(-0.4, 0.4),
+                            rng.uniform(-0.15, 0.05),
+                        ) - o
+                    } else {
+                        V3::new(
+                            rng.uniform(-1.0, 1.0),
+                            rng.uniform(-1.0, 1.0),
+                            rng.uniform(-1.0, 1.0),
+                        )
+                    };
+                    if rng.uniform(0.0, 1.0) < 0.1 {
+                        d.z *= 1e-6;
+                    }
+                    let d = d.normalize();
+                    let t_max = rng.uniform(0.1, 3.0);
+                    let culled = m.intersect_3d(&e, o, d, 1e-7, t_max, Cull::Yes);
+                    let all = m.intersect_3d(&e, o, d, 1e-7, t_max, Cull::No);
+                    let key = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.normal, h.surface));
+                    assert_eq!(key(culled), key(all), "{shape:?} {relief:?} {o:?} {d:?}");
+                    hits += usize::from(all.is_some());
+                }
+            }
+        }
+        assert!(hits > 5000, "{hits} of 36000 rays hit");
     }
 
     fn down(x: f64, y: f64) -> Option<Hit> {

@@ -180,6 +180,8 @@ pub struct Caster<'a> {
     markers: Vec<Frame>,
     structure: Frame,
     up: V3,
+    /// The spotlight's cone, once per scene rather than per ray (see [`Cone`]).
+    cone: Option<Cone>,
 }
 
 impl<'a> Caster<'a> {
@@ -189,6 +191,7 @@ impl<'a> Caster<'a> {
             markers: scene.markers.iter().map(|m| Frame::new(&m.pose)).collect(),
             structure: Frame::new(&scene.structure.pose),
             up: v3(scene.up).normalize(),
+            cone: scene.spotlight.as_ref().map(Cone::new),
             scene,
         }
     }
@@ -263,7 +266,7 @@ impl<'a> Caster<'a> {
             let dist = l.norm();
             let l = l / dist;
             let cos_i = normal.dot(&l);
-            let beam = cone(s, -l);
+            let beam = self.cone.as_ref().map_or(0.0, |c| c.at(-l));
             if cos_i > 0.0 && beam > 0.0 && !self.occluded(p + normal * 1e-5, sp) {
                 for (c, ec) in e.iter_mut().enumerate() {
                     *ec += s.intensity * beam * cos_i / (dist * dist)
@@ -286,11 +289,9 @@ impl<'a> Caster<'a> {
     /// spotlight's beam where the line of sight crosses it.
     fn veil(&self, d: V3) -> Rgb {
         let w = &self.scene.water;
-        let beam = self
-            .scene
-            .spotlight
-            .as_ref()
-            .map_or(0.0, |s| s.backscatter * cone(s, d));
+        let beam = self.scene.spotlight.as_ref().map_or(0.0, |s| {
+            s.backscatter * self.cone.as_ref().map_or(0.0, |c| c.at(d))
+        });
         [
             w.veil[0] * (1.0 + beam),
             w.veil[1] * (1.0 + beam),
@@ -304,6 +305,9 @@ impl<'a> Caster<'a> {
         let stain = noise::fractal3(s.texture_seed ^ 0x5a5a, p * 1.5);
         let k = 0.55 + 0.9 * grain * (0.6 + 0.4 * stain);
         let base = [s.albedo[0] * k, s.albedo[1] * k, s.albedo[2] * k];
+        if s.fouling <= 0.0 {
+            return base; // as foul() would, without the noise it would not use
+        }
         foul(
             base,
             s.fouling,
@@ -313,18 +317,36 @@ impl<'a> Caster<'a> {
     }
 }
 
-/// The spotlight's relative intensity in direction `dir` (unit, camera frame): 1 within half the
-/// half-angle, falling smoothly to 0 at the half-angle.
-fn cone(s: &Spotlight, dir: V3) -> f64 {
-    let cos = dir.dot(&v3(s.direction));
-    let (c_out, c_in) = (math::cos(s.half_angle), math::cos(s.half_angle * 0.5));
-    if cos <= c_out {
-        0.0
-    } else if cos >= c_in {
-        1.0
-    } else {
-        let t = (cos - c_out) / (c_in - c_out);
-        t * t * (3.0 - 2.0 * t)
+/// The spotlight's relative intensity by direction: 1 within half the half-angle, falling
+/// smoothly to 0 at the half-angle.
+struct Cone {
+    direction: V3,
+    /// Cosines of the half-angle and of half of it.
+    c_out: f64,
+    c_in: f64,
+}
+
+impl Cone {
+    fn new(s: &Spotlight) -> Cone {
+        Cone {
+            direction: v3(s.direction),
+            c_out: math::cos(s.half_angle),
+            c_in: math::cos(s.half_angle * 0.5),
+        }
+    }
+
+    /// The intensity in direction `dir` (unit, camera frame).
+    fn at(&self, dir: V3) -> f64 {
+        let cos = dir.dot(&self.direction);
+        let (c_out, c_in) = (self.c_out, self.c_in);
+        if cos <= c_out {
+            0.0
+        } else if cos >= c_in {
+            1.0
+        } else {
+            let t = (cos - c_out) / (c_in - c_out);
+            t * t * (3.0 - 2.0 * t)
+        }
     }
 }
 
@@ -365,9 +387,13 @@ fn marker_albedo(m: &PlacedMarker, surface: Surface, p: V3, n_cam: V3, up: V3) -
         Surface::Interior => m.fouling * 0.4,
         _ => m.fouling,
     };
-    let n = noise::fractal3(m.fouling_seed, p * 60.0);
-    let upward = n_cam.dot(&up).max(0.0);
-    let fouled = foul(base, coverage, n, upward);
+    // Clean surfaces need no noise (foul() returns them unchanged).
+    let fouled = if coverage <= 0.0 {
+        base
+    } else {
+        let n = noise::fractal3(m.fouling_seed, p * 60.0);
+        foul(base, coverage, n, n_cam.dot(&up).max(0.0))
+    };
     if surface == Surface::Interior {
         // What grows in the dark cavity is dark itself.
         [fouled[0] * 0.4, fouled[1] * 0.4, fouled[2] * 0.4]
