@@ -80,7 +80,14 @@ pub fn marker_image(
         .map(|x| ((x as f64 * ifx).floor() as usize).min(t - 1))
         .collect();
     let mut pixels = vec![0u8; s * s];
-    for (row, &sy) in pixels.chunks_exact_mut(s).zip(&source) {
+    for (y, &sy) in source.iter().enumerate() {
+        let (done, rest) = pixels.split_at_mut(y * s);
+        let row = &mut rest[..s];
+        if y > 0 && source[y - 1] == sy {
+            // The same cell row as the row above (all but t of the s rows): a copy.
+            row.copy_from_slice(&done[(y - 1) * s..]);
+            continue;
+        }
         let cells = &tiny[sy * t..(sy + 1) * t];
         for (p, &sx) in row.iter_mut().zip(&source) {
             *p = cells[sx];
