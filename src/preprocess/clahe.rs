@@ -262,9 +262,14 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
                     *g = table[usize::from(v)];
                 }
             }
-            for (x, (o, &q)) in out.iter_mut().zip(&g[..n]).enumerate() {
-                *o = blend(x, q.to_le_bytes());
-            }
+            crate::simd::widest(PackedBlend {
+                quads: &g[..n],
+                xa,
+                xa1,
+                ya,
+                ya1,
+                out,
+            });
             return;
         }
         // Pass 1 (table look-ups, scalar): the four tables' values for each pixel.
@@ -297,6 +302,43 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         .enumerate()
         .for_each(|(y, o)| interpolate_row(y, o));
     Ok(super::image_from_vec(image.width(), image.height(), out))
+}
+
+/// Pass 2 of the interpolation over packed table values (`l11, l12, l21, l22` in the bytes of
+/// each `u32`), as a [`crate::simd::Kernel`]: the float blend of OpenCV's
+/// `CLAHE_Interpolation_Body` in its operation order,
+/// `(l11·(1−xa) + l12·xa)·(1−ya) + (l21·(1−xa) + l22·xa)·ya`, rounded half to even and
+/// saturated. Compiled for AVX2 it does eight pixels per instruction instead of four; the
+/// result is the same bytes (IEEE single precision per operation, no fused multiply-add: Rust
+/// never contracts `a·b + c`).
+struct PackedBlend<'a> {
+    quads: &'a [u32],
+    xa: &'a [f32],
+    xa1: &'a [f32],
+    ya: f32,
+    ya1: f32,
+    out: &'a mut [u8],
+}
+
+impl crate::simd::Kernel for PackedBlend<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self, _wide: bool) {
+        let (ya, ya1) = (self.ya, self.ya1);
+        for (((o, &q), &a), &a1) in self
+            .out
+            .iter_mut()
+            .zip(self.quads)
+            .zip(self.xa)
+            .zip(self.xa1)
+        {
+            let [l11, l12, l21, l22] = q.to_le_bytes();
+            let res = (f32::from(l11) * a1 + f32::from(l12) * a) * ya1
+                + (f32::from(l21) * a1 + f32::from(l22) * a) * ya;
+            // res is a blend of values in 0..=255
+            *o = super::saturate_u8_small(res);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -333,6 +375,52 @@ mod tests {
                 let plain = clahe_with(&img, &p, false).unwrap();
                 assert_eq!(packed, plain, "{w}x{h} tiles {tx}x{ty} clip {clip_limit}");
             }
+        }
+    }
+
+    #[test]
+    fn packed_blend_is_the_same_on_every_instruction_set() {
+        // Every table value at every weight of a 1920-pixel row with 8 tiles, and the row
+        // weights of a 1080-row image: the baseline and the dispatched (AVX2) loop agree.
+        let w = 1920usize;
+        let inv_tw = 1.0f32 / (w / 8) as f32;
+        let xa: Vec<f32> = (0..w)
+            .map(|x| {
+                let t = x as f32 * inv_tw - 0.5f32;
+                t - t.floor()
+            })
+            .collect();
+        let xa1: Vec<f32> = xa.iter().map(|a| 1.0f32 - a).collect();
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for y in (0..1080usize).step_by(7) {
+            let tyf = y as f32 * (1.0f32 / 135.0) - 0.5f32;
+            let ya = tyf - tyf.floor();
+            let quads: Vec<u32> = (0..w)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    state as u32
+                })
+                .collect();
+            let run = |wide: bool| {
+                let mut out = vec![0u8; w];
+                let k = PackedBlend {
+                    quads: &quads,
+                    xa: &xa,
+                    xa1: &xa1,
+                    ya,
+                    ya1: 1.0f32 - ya,
+                    out: &mut out,
+                };
+                if wide {
+                    crate::simd::widest(k)
+                } else {
+                    crate::simd::baseline(k)
+                }
+                out
+            };
+            assert_eq!(run(true), run(false), "row {y}");
         }
     }
 
