@@ -180,8 +180,9 @@ pub struct Caster<'a> {
     markers: Vec<Frame>,
     structure: Frame,
     up: V3,
-    /// The spotlight's cone, once per scene rather than per ray (see [`Cone`]).
-    cone: Option<Cone>,
+    /// The spotlight and its cone, the cone's cosines once per scene rather than per ray (see
+    /// [`Cone`]).
+    light: Option<(&'a Spotlight, Cone)>,
 }
 
 impl<'a> Caster<'a> {
@@ -191,7 +192,7 @@ impl<'a> Caster<'a> {
             markers: scene.markers.iter().map(|m| Frame::new(&m.pose)).collect(),
             structure: Frame::new(&scene.structure.pose),
             up: v3(scene.up).normalize(),
-            cone: scene.spotlight.as_ref().map(Cone::new),
+            light: scene.spotlight.as_ref().map(|s| (s, Cone::new(s))),
             scene,
         }
     }
@@ -260,13 +261,13 @@ impl<'a> Caster<'a> {
         let p = d * t;
         // Irradiance at p: the spotlight (if it reaches p) and the ambient light.
         let mut e = [0.0; 3];
-        if let Some(s) = &self.scene.spotlight {
+        if let Some((s, cone)) = &self.light {
             let sp = v3(s.position);
             let l = sp - p;
             let dist = l.norm();
             let l = l / dist;
             let cos_i = normal.dot(&l);
-            let beam = self.cone.as_ref().map_or(0.0, |c| c.at(-l));
+            let beam = cone.at(-l);
             if cos_i > 0.0 && beam > 0.0 && !self.occluded(p + normal * 1e-5, sp) {
                 for (c, ec) in e.iter_mut().enumerate() {
                     *ec += s.intensity * beam * cos_i / (dist * dist)
@@ -289,9 +290,10 @@ impl<'a> Caster<'a> {
     /// spotlight's beam where the line of sight crosses it.
     fn veil(&self, d: V3) -> Rgb {
         let w = &self.scene.water;
-        let beam = self.scene.spotlight.as_ref().map_or(0.0, |s| {
-            s.backscatter * self.cone.as_ref().map_or(0.0, |c| c.at(d))
-        });
+        let beam = self
+            .light
+            .as_ref()
+            .map_or(0.0, |(s, cone)| s.backscatter * cone.at(d));
         [
             w.veil[0] * (1.0 + beam),
             w.veil[1] * (1.0 + beam),
