@@ -246,51 +246,35 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         let row = &src[y * w..(y + 1) * w];
         let n = out.len();
         let (xa, xa1) = (&xa[..n], &xa1[..n]);
-        // Pass 2 (float blend, vectorised), in OpenCV's operation order.
-        let blend = |x: usize, [l11, l12, l21, l22]: [u8; 4]| -> u8 {
-            let res = (f32::from(l11) * xa1[x] + f32::from(l12) * xa[x]) * ya1
-                + (f32::from(l21) * xa1[x] + f32::from(l22) * xa[x]) * ya;
-            // res is a blend of values in 0..=255
-            super::saturate_u8_small(res)
-        };
+        // Pass 1 (table look-ups, scalar): the four tiles' values of each pixel, packed into
+        // one u32 (l11, l12, l21, l22 in its bytes).
+        let mut g = vec![0u32; w];
         if let Some(packed) = &packed {
-            // Pass 1 (one table look-up per pixel, scalar).
-            let mut g = vec![0u32; w];
+            // One look-up per pixel in the band's packed tables.
             let tables = &packed[band * runs.len() * 256..][..runs.len() * 256];
             for (&(start, end, _, _), table) in runs.iter().zip(tables.chunks_exact(256)) {
                 for (g, &v) in g[start..end].iter_mut().zip(&row[start..end]) {
                     *g = table[usize::from(v)];
                 }
             }
-            crate::simd::widest(PackedBlend {
-                quads: &g[..n],
-                xa,
-                xa1,
-                ya,
-                ya1,
-                out,
-            });
-            return;
-        }
-        // Pass 1 (table look-ups, scalar): the four tables' values for each pixel.
-        let mut g = vec![0u8; 4 * w];
-        let (g11, rest) = g.split_at_mut(w);
-        let (g12, rest) = rest.split_at_mut(w);
-        let (g21, g22) = rest.split_at_mut(w);
-        for &(start, end, c1, c2) in &runs {
-            let [l11, l12, l21, l22] = corner_luts((r1, r2), (c1, c2));
-            for x in start..end {
-                let v = usize::from(row[x]);
-                g11[x] = l11[v];
-                g12[x] = l12[v];
-                g21[x] = l21[v];
-                g22[x] = l22[v];
+        } else {
+            for &(start, end, c1, c2) in &runs {
+                let [l11, l12, l21, l22] = corner_luts((r1, r2), (c1, c2));
+                for (g, &v) in g[start..end].iter_mut().zip(&row[start..end]) {
+                    let v = usize::from(v);
+                    *g = u32::from_le_bytes([l11[v], l12[v], l21[v], l22[v]]);
+                }
             }
         }
-        let (g11, g12, g21, g22) = (&g11[..n], &g12[..n], &g21[..n], &g22[..n]);
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = blend(x, [g11[x], g12[x], g21[x], g22[x]]);
-        }
+        // Pass 2 (float blend, vectorised), in OpenCV's operation order.
+        crate::simd::widest(PackedBlend {
+            quads: &g[..n],
+            xa,
+            xa1,
+            ya,
+            ya1,
+            out,
+        });
     };
     let mut out = vec![0u8; w * h];
     #[cfg(feature = "parallel")]
