@@ -364,8 +364,9 @@ mod tests {
 
     #[test]
     fn packed_blend_is_the_same_on_every_instruction_set() {
-        // Every table value at every weight of a 1920-pixel row with 8 tiles, and the row
-        // weights of a 1080-row image: the baseline and the dispatched (AVX2) loop agree.
+        // Random packed table values at the column weights of a 1920-pixel row with 8 tiles,
+        // and every 7th row weight of a 1080-row image: the baseline and the dispatched (AVX2)
+        // loop agree.
         let w = 1920usize;
         let inv_tw = 1.0f32 / (w / 8) as f32;
         let xa: Vec<f32> = (0..w)
