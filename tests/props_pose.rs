@@ -5,7 +5,9 @@
 //! 1. Noise-free corners give back the pose to 1e-9 (rotation entries absolute, translation
 //!    relative to |t|): IPPE_SQUARE (best solution) on cameras without distortion; ITERATIVE on
 //!    cameras with and without distortion to 1e-5 as OpenCV stops it (relative step below
-//!    FLT_EPSILON), and to 1e-9 after `refine_gauss_newton`. (With distortion IPPE inherits the
+//!    FLT_EPSILON), and to 1e-9 after `refine_gauss_newton`. IPPE's reported reprojection error is
+//!    at most what its measured pose error explains (`pixel_motion_bound`), not a fixed 1e-9 px:
+//!    rounding leaves up to ~1e-9 px at 4000×3000. (With distortion IPPE inherits the
 //!    residual of OpenCV's 5-iteration `undistortPoints`, so it is not exact there.) The views are
 //!    tilted by at least 0.1 rad; face-on, IPPE's tilt is only determined to O(√ε).
 //! 2. Corner noise bounded by σ per coordinate (|δu| ≤ σ√8 over the 8 coordinates): to first
@@ -265,6 +267,87 @@ fn check_ippe_rotations(s: &IppeSolution) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// The pixel distance by which a corner may move when the rotation's entries change by at most
+/// `dr` and the translation by at most `dt` (metres), to first order: a camera point `X_c` moves
+/// by `|δX_c| ≤ ‖δR‖_F·|X| + |δt| ≤ 3·dr·|X| + dt`, and its pixel `(f·x/z + c)` by at most
+/// `max(fx, fy)/z · √(1 + (x/z)² + (y/z)²) · |δX_c|`; the largest over the corners bounds the RMS
+/// reprojection error of the moved pose.
+fn pixel_motion_bound(scene: &Scene, dr: f64, dt: f64) -> f64 {
+    let f = scene.camera.fx().max(scene.camera.fy());
+    square_object_points(scene.length)
+        .iter()
+        .map(|o| {
+            let q = mat_vec(&scene.pose.rotation, *o);
+            let t = scene.pose.tvec;
+            let (x, y, z) = (q[0] + t[0], q[1] + t[1], q[2] + t[2]);
+            let r = o.iter().map(|v| v * v).sum::<f64>().sqrt();
+            f / z * (1.0 + (x / z).powi(2) + (y / z).powi(2)).sqrt() * (3.0 * dr * r + dt)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// IPPE_SQUARE on the exact corners of `scene` (no distortion): the best solution is the pose to
+/// 1e-9, the view is unambiguous, and the reported reprojection error is no more than the pose's
+/// own error explains ([`pixel_motion_bound`] of the measured ΔR and Δt, ×1.5 for the second-order
+/// remainder, plus 1e-11 px for rounding in the projection: a few ulps of 4000, 9.1e-13 each). The error is not compared with a fixed
+/// number of pixels: at 4000×3000, f ≈ 2950 and 1.1 m, a rotation off by 1.6e-11 (rounding through
+/// IPPE's homography) already reprojects 1.2e-9 px off.
+fn check_ippe_noise_free(scene: &Scene) -> Result<(), TestCaseError> {
+    let c = corners(scene);
+    let s = solve_ippe_square(&scene.camera, scene.length, &c).unwrap();
+    check_ippe_rotations(&s)?;
+    let best = s.best();
+    let dr = rot_diff(&best.pose.rotation, &scene.pose.rotation);
+    let dt = rel_t(best.pose.tvec, scene.pose.tvec);
+    prop_assert!(dr < 1e-9, "ΔR {dr:e}");
+    prop_assert!(dt < 1e-9, "Δt {dt:e}");
+    let t_norm = scene.pose.tvec.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let bound = 1.5 * pixel_motion_bound(scene, dr, dt * t_norm) + 1e-11;
+    prop_assert!(
+        best.reprojection_error <= bound,
+        "reprojection error {:e} px > {bound:e} px (ΔR {dr:e}, Δt {dt:e})",
+        best.reprojection_error
+    );
+    prop_assert!(s.ambiguity < 1e-3, "ambiguity {}", s.ambiguity);
+    Ok(())
+}
+
+/// The scene proptest drew on wasm32 (CI at 3a9b525) where the old fixed bound of 1e-9 px on the
+/// reprojection error failed (1.17e-9 px, on x86-64 too). A fixed test because proptest's saved
+/// seeds replay through `cos`/`sin`/`hypot` of each target's libm, so they are not the same scene
+/// on every target.
+#[test]
+fn ippe_square_noise_free_4000x3000_scene() {
+    let camera = Camera::new(
+        2953.7781825654815,
+        2933.66947185683,
+        2109.5863142764697,
+        1523.3397028504141,
+    )
+    .unwrap()
+    .with_image_size(4000, 3000);
+    let rotation = [
+        [0.5122053959715093, -0.18612187290301926, 0.8384535054281435],
+        [
+            0.012464181932934915,
+            -0.9745229583308579,
+            -0.22394117052211646,
+        ],
+        [
+            0.8587725406103831,
+            0.12515451295556734,
+            -0.49683606086962195,
+        ],
+    ];
+    let tvec = [0.04652365121819723, 0.13534474359068965, 1.123082900025018];
+    let scene = Scene {
+        camera,
+        length: 0.09988762948161728,
+        pose: Pose::from_rotation_tvec(rotation, tvec),
+    };
+    check_ippe_noise_free(&scene).unwrap();
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 256,
@@ -275,16 +358,7 @@ proptest! {
 
     #[test]
     fn ippe_square_recovers_noise_free_pose(scene in scene_strategy(false, 0.1, 20.0)) {
-        let c = corners(&scene);
-        let s = solve_ippe_square(&scene.camera, scene.length, &c).unwrap();
-        check_ippe_rotations(&s)?;
-        let best = s.best();
-        prop_assert!(rot_diff(&best.pose.rotation, &scene.pose.rotation) < 1e-9,
-            "ΔR {:e}", rot_diff(&best.pose.rotation, &scene.pose.rotation));
-        prop_assert!(rel_t(best.pose.tvec, scene.pose.tvec) < 1e-9,
-            "Δt {:e}", rel_t(best.pose.tvec, scene.pose.tvec));
-        prop_assert!(best.reprojection_error < 1e-9);
-        prop_assert!(s.ambiguity < 1e-3, "ambiguity {}", s.ambiguity);
+        check_ippe_noise_free(&scene)?;
     }
 
     #[test]
