@@ -193,15 +193,16 @@ fn the_plate_rendered_by_the_simulator_in_water_at_an_angle_decodes_as_its_id() 
     let dict = PredefinedDictionary::Dict4x4_50.get();
     let gray = common::gray_of_rgb;
     // Id 0 has an island (bridged); id 17 none. Emulated suites (SEAMARK_TEST_STRIDE) take every
-    // N-th view.
+    // N-th view, at most every third: four views, so that id 17 and an oblique view stay in.
     let views: Vec<(EnclosureShape, usize, f64)> = SHAPES
         .iter()
         .flat_map(|&shape| {
             [(0, 0.0), (0, 20.0), (0, 40.0), (17, 20.0)].map(|(id, angle)| (shape, id, angle))
         })
         .collect();
+    let stride = common::stride().min(3);
     let mut rendered = 0;
-    for &(shape, id, angle) in views.iter().step_by(common::stride()) {
+    for &(shape, id, angle) in views.iter().step_by(stride) {
         rendered += 1;
         {
             let spec = EnclosureSpec {
@@ -304,5 +305,5 @@ fn the_plate_rendered_by_the_simulator_in_water_at_an_angle_decodes_as_its_id() 
             }
         }
     }
-    assert!(rendered >= 12 / common::stride(), "{rendered} views");
+    assert!(rendered >= 12 / stride, "{rendered} views");
 }

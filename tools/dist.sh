@@ -22,9 +22,13 @@ rustup target add "${targets[@]}" >/dev/null
 mkdir -p dist
 rm -f dist/SHA256SUMS
 archives=()
+# One cargo run for all targets: the crates of both build side by side, and so do the two
+# single-threaded steps at the end (fat LTO and one codegen unit each), which one after the
+# other left a core idle for minutes.
+start=$(date +%s)
+cargo build --locked --profile dist "${targets[@]/#/--target=}"
+echo "dist: ${targets[*]} built in $(( $(date +%s) - start )) s"
 for target in "${targets[@]}"; do
-  start=$(date +%s)
-  cargo build --locked --profile dist --target "$target"
   bin=target/$target/dist/seamark
   # Static: no program interpreter (PT_INTERP) and no NEEDED shared library.
   if readelf -lW "$bin" | grep -q INTERP; then echo "$bin: has a program interpreter (not static)"; exit 1; fi
@@ -50,7 +54,7 @@ for target in "${targets[@]}"; do
   tar --sort=name --mtime="@$epoch" --owner=0 --group=0 --numeric-owner -C target/dist-stage -cf - "$name" \
     | gzip -9n > "dist/$name.tar.gz"
   archives+=("$name.tar.gz")
-  awk -v t="$target" -v s="$size" -v a="$(stat -c %s "dist/$name.tar.gz")" -v d="$(( $(date +%s) - start ))" \
-    'BEGIN { printf "%s: binary %d bytes (%.2f MB), archive %d bytes, built in %d s\n", t, s, s / 1e6, a, d }'
+  awk -v t="$target" -v s="$size" -v a="$(stat -c %s "dist/$name.tar.gz")" \
+    'BEGIN { printf "%s: binary %d bytes (%.2f MB), archive %d bytes\n", t, s, s / 1e6, a }'
 done
 (cd dist && sha256sum -- "${archives[@]}" > SHA256SUMS && cat SHA256SUMS)

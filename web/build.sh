@@ -12,8 +12,10 @@ cd "$here"
 version=$(sed -n 's/^wasm-bindgen = "=\(.*\)"/\1/p' Cargo.toml)
 rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || true
 if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$version" ]; then
-  echo "build.sh: installing wasm-bindgen-cli $version (a few minutes, once)"
-  cargo install wasm-bindgen-cli --version "$version"
+  # --debug: the unoptimised tool builds in 140 s here instead of 211 s, then takes 0.8 s
+  # instead of 0.2 s on the demo's module, with byte-identical output.
+  echo "build.sh: installing wasm-bindgen-cli $version (about two minutes, once)"
+  cargo install --debug wasm-bindgen-cli --version "$version"
 fi
 [ -x node_modules/.bin/wasm-opt ] || npm ci --no-audit --no-fund
 

@@ -149,10 +149,10 @@ pub fn fixtures() -> Vec<Fixture> {
 }
 
 /// How many of the repeated behavioural checks run: with `SEAMARK_TEST_STRIDE=N` they take every
-/// N-th fixture or generated image (`step_by(N)`), unset or 1 all of them. `.ci/run` sets 3 for
+/// N-th fixture or generated image (`step_by(N)`), unset or 1 all of them. `.ci/run` sets 6 for
 /// the emulated suites (aarch64 under qemu-user, wasm32-wasip1 under Wasmtime), where the
 /// windowed-search equivalence and the underwater method's no-false-marker checks took ~7 of
-/// their 28 minutes; the full sets run natively in the same CI. The parity tests (goldens)
+/// their 28 minutes at 3; the full sets run natively in the same CI. The parity tests (goldens)
 /// never read it: every one of them runs everything on every target.
 pub fn stride() -> usize {
     match std::env::var("SEAMARK_TEST_STRIDE") {
