@@ -288,10 +288,11 @@ fn pixel_motion_bound(scene: &Scene, dr: f64, dt: f64) -> f64 {
 
 /// IPPE_SQUARE on the exact corners of `scene` (no distortion): the best solution is the pose to
 /// 1e-9, the view is unambiguous, and the reported reprojection error is no more than the pose's
-/// own error explains ([`pixel_motion_bound`] of the measured ΔR and Δt, ×1.5 for the second-order
-/// remainder, plus 1e-11 px for rounding in the projection: a few ulps of 4000, 9.1e-13 each). The error is not compared with a fixed
-/// number of pixels: at 4000×3000, f ≈ 2950 and 1.1 m, a rotation off by 1.6e-11 (rounding through
-/// IPPE's homography) already reprojects 1.2e-9 px off.
+/// own error explains ([`pixel_motion_bound`] of the measured ΔR and Δt, ×1.5 for the
+/// second-order remainder, plus 1e-11 px for rounding in the projection: a few ulps of 4000,
+/// 9.1e-13 each). The error is not compared with a fixed number of pixels: at 4000×3000,
+/// f ≈ 2950 and 1.1 m, a rotation off by 1.6e-11 (rounding through IPPE's homography) already
+/// reprojects 1.2e-9 px off.
 fn check_ippe_noise_free(scene: &Scene) -> Result<(), TestCaseError> {
     let c = corners(scene);
     let s = solve_ippe_square(&scene.camera, scene.length, &c).unwrap();
@@ -301,8 +302,7 @@ fn check_ippe_noise_free(scene: &Scene) -> Result<(), TestCaseError> {
     let dt = rel_t(best.pose.tvec, scene.pose.tvec);
     prop_assert!(dr < 1e-9, "ΔR {dr:e}");
     prop_assert!(dt < 1e-9, "Δt {dt:e}");
-    let t_norm = scene.pose.tvec.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let bound = 1.5 * pixel_motion_bound(scene, dr, dt * t_norm) + 1e-11;
+    let bound = 1.5 * pixel_motion_bound(scene, dr, dt * scene.pose.distance()) + 1e-11;
     prop_assert!(
         best.reprojection_error <= bound,
         "reprojection error {:e} px > {bound:e} px (ΔR {dr:e}, Δt {dt:e})",
