@@ -277,9 +277,7 @@ fn pixel_motion_bound(scene: &Scene, dr: f64, dt: f64) -> f64 {
     square_object_points(scene.length)
         .iter()
         .map(|o| {
-            let q = mat_vec(&scene.pose.rotation, *o);
-            let t = scene.pose.tvec;
-            let (x, y, z) = (q[0] + t[0], q[1] + t[1], q[2] + t[2]);
+            let [x, y, z] = scene.pose.transform(*o);
             let r = o.iter().map(|v| v * v).sum::<f64>().sqrt();
             f / z * (1.0 + (x / z).powi(2) + (y / z).powi(2)).sqrt() * (3.0 * dr * r + dt)
         })
