@@ -34,6 +34,36 @@ fn sparse(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Val
     })
 }
 
+/// A random `w × h` image of a few 8-connected walks of up to 100 steps that mostly go straight
+/// (each step turns by 45° with probability 1/2): thin components of tens of pixels whose
+/// borders (about twice their length) are as long as the detector keeps, reaching in every
+/// direction from their first pixel, at the sizes where [`ContourFinder::visit_written`] stops
+/// erasing components untraced (up to `(lo − 1) / 4` pixels).
+fn walks(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Value = GrayImage> {
+    let walk = (
+        0u32..1000,
+        0u32..1000,
+        0usize..8,
+        prop::collection::vec(0usize..4, 0..100),
+    );
+    (w, h, prop::collection::vec(walk, 1..6)).prop_map(|(w, h, walks)| {
+        const DX: [i64; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
+        const DY: [i64; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
+        let mut img = GrayImage::new(w, h);
+        for (x, y, mut d, turns) in walks {
+            let (mut x, mut y) = (i64::from(x % w), i64::from(y % h));
+            img.put_pixel(x as u32, y as u32, image::Luma([255]));
+            for t in turns {
+                d = (d + [7, 0, 0, 1][t]) % 8;
+                x = (x + DX[d]).clamp(0, i64::from(w) - 1);
+                y = (y + DY[d]).clamp(0, i64::from(h) - 1);
+                img.put_pixel(x as u32, y as u32, image::Luma([255]));
+            }
+        }
+        img
+    })
+}
+
 /// [`ContourFinder::visit_written`] on `img` written into the finder's buffer visits (in reverse)
 /// exactly the contours `find_contours_filtered(img, lo, hi)` keeps.
 fn check_visited(img: &GrayImage, lo: usize, hi: usize) -> Result<(), TestCaseError> {
@@ -165,6 +195,15 @@ proptest! {
     #[test]
     fn written_and_visited_equals_filtered_across_blocks(
         img in sparse(60..260, 1..12), lo in 0usize..40, span in 0usize..60,
+    ) {
+        check_visited(&img, lo, lo + span)?;
+    }
+
+    /// Long thin components around the size limit of the untraced erasure: `lo` from 60
+    /// (components of up to 14 pixels erased) to 139 (34), borders kept from `lo` on.
+    #[test]
+    fn written_and_visited_equals_filtered_for_components_near_the_erasure_limit(
+        img in walks(1..200, 1..80), lo in 60usize..140, span in 0usize..200,
     ) {
         check_visited(&img, lo, lo + span)?;
     }
