@@ -282,28 +282,60 @@ def check_tru(binary, contours):
     check.sh's sse3 setting, that one among them, with another regeneration running beside it)
     OpenCV's threaded blob detector returned a different list; the single-threaded goldens do
     not depend on it."""
-    nonzero = [c for c in contours if cv2.moments(c.reshape(-1, 1, 2))["m00"] != 0]
+    lengths, points = packed(contours)
+    keep = doubled_areas(lengths, points) != 0
+    nonzero = (lengths[keep], points[np.repeat(keep, lengths)])
     for threads in (1, 4):
         cv2.setNumThreads(threads)
         tru = tru_contours(binary)
-        same = len(tru) == len(nonzero) and all(np.array_equal(a, b) for a, b in zip(tru, nonzero))
+        same = all(np.array_equal(a, b) for a, b in zip(packed(tru), nonzero))
         if threads == 1:
             assert same, "findTRUContours differs from findContours (1 thread)"
         elif not same:
             key = lambda c: c.tobytes()  # noqa: E731
+            kept = [c for c, k in zip(contours, keep) if k]
             THREADED_MISMATCHES.append(
-                f"{binary.shape[1]}x{binary.shape[0]}: {len(tru)} vs {len(nonzero)} contours, "
-                f"same set: {sorted(map(key, tru)) == sorted(map(key, nonzero))}")
+                f"{binary.shape[1]}x{binary.shape[0]}: {len(tru)} vs {len(kept)} contours, "
+                f"same set: {sorted(map(key, tru)) == sorted(map(key, kept))}")
     cv2.setNumThreads(1)
-    return len(nonzero)
+    return int(keep.sum())
+
+
+def packed(contours):
+    """The contours' lengths (int64) and all their points in one (N, 2) int32 array: one numpy
+    comparison or serialisation for 10^5 contours instead of one per contour."""
+    lengths = np.fromiter((len(c) for c in contours), np.int64, len(contours))
+    if not contours:
+        return lengths, np.empty((0, 2), np.int32)
+    return lengths, np.concatenate(contours).astype(np.int32, copy=False).reshape(-1, 2)
+
+
+def doubled_areas(lengths, points):
+    """Twice each closed contour's signed area, exact (int64 shoelace sums): zero exactly where
+    OpenCV's moments give m00 == 0 (contourMoments, imgproc/src/moments.cpp, sums the same
+    integer cross products in doubles, exact at these sizes), the contours SimpleBlobDetector
+    drops."""
+    if len(lengths) == 0:
+        return np.zeros(0, np.int64)
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    nxt = np.arange(1, len(points) + 1)
+    nxt[starts + lengths - 1] = starts
+    x, y = points[:, 0].astype(np.int64), points[:, 1].astype(np.int64)
+    return np.add.reduceat(x * y[nxt] - x[nxt] * y, starts)
 
 
 def serialise(contours):
-    parts = []
-    for c in contours:
-        parts.append(np.uint32(len(c)).tobytes())
-        parts.append(c.astype("<i4").tobytes())
-    return b"".join(parts)
+    """Each contour as its length (u32), then its points (x, y as i32), little-endian."""
+    lengths, points = packed(contours)
+    if len(lengths) == 0:
+        return b""
+    out = np.empty(len(lengths) + points.size, "<i4")
+    heads = np.arange(len(lengths)) + 2 * np.concatenate(([0], np.cumsum(lengths)[:-1]))
+    body = np.ones(len(out), bool)
+    body[heads] = False
+    out[heads] = lengths
+    out[body] = points.reshape(-1)
+    return out.tobytes()
 
 
 def points_text(c):

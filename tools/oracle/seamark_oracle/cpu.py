@@ -39,7 +39,8 @@ def opencv_uses_fma():
 
 
 def _round_f32(x):
-    """The float32 nearest to the exact rational x, ties to even."""
+    """The float32 nearest to the exact rational x, ties to even (kept as the reference the
+    integer rounding below is tested against, tools/oracle/test_cpu.py)."""
     c = np.float32(float(x))
     cands = [np.nextafter(c, np.float32(-np.inf)), c, np.nextafter(c, np.float32(np.inf))]
 
@@ -47,6 +48,32 @@ def _round_f32(x):
         return abs(Fraction(float(f)) - x), int(np.array(f).view(np.uint32)) & 1
 
     return min(cands, key=key)
+
+
+def _round_f32_scaled(n, e):
+    """The float32 nearest to the exact value n * 2**e (Python ints n, e), ties to even: n
+    rounded at float32's last significant bit (24 bits, or 2**-149 in the subnormal range),
+    which the result then holds exactly. The same as _round_f32(Fraction(n) * 2**e), without
+    rational arithmetic: normalize_lut needs 256 of them per table, and the oracle makes
+    1 000 tables per regeneration."""
+    if n == 0:
+        return np.float32(0.0)
+    sign, m = (-1, -n) if n < 0 else (1, n)
+    ulp = max(m.bit_length() - 1 + e - 23, -149)  # exponent of float32's last bit there
+    shift = ulp - e
+    if shift > 0:
+        q, r = divmod(m, 1 << shift)
+        half = 1 << (shift - 1)
+        if r > half or (r == half and q & 1):
+            q += 1
+        m, e = q, ulp
+    return np.float32(sign * math.ldexp(m, e))
+
+
+def _f32_parts(f):
+    """A finite float32 f as (n, e) with f == n * 2**e exactly (Python ints)."""
+    num, den = float(f).as_integer_ratio()
+    return num, -(den.bit_length() - 1)
 
 
 def _saturate_u8(f):
@@ -70,13 +97,19 @@ def normalize_lut(smin, smax, alpha, beta, fused):
     """The 256-entry table convertTo applies: saturate(round(v * scale + shift)) in float32, with
     one rounding (fused) or two."""
     a, b = normalize_scale_shift(smin, smax, alpha, beta)
-    fa, fb = Fraction(float(a)), Fraction(float(b))
+    (na, ea), (nb, eb) = _f32_parts(a), _f32_parts(b)
+    e = min(ea, eb)
+    # v * a + b == (v * na * 2**(ea - e) + nb * 2**(eb - e)) * 2**e exactly.
+    na, nb = na << (ea - e), nb << (eb - e)
     lut = np.zeros(256, np.uint8)
     for v in range(256):
         if fused:
-            r = _round_f32(fa * v + fb)
+            r = _round_f32_scaled(v * na + nb, e)
         else:
-            r = _round_f32(Fraction(float(_round_f32(fa * v))) + fb)
+            # The product rounded first, then the sum, both exact before their rounding.
+            pn, pe = _f32_parts(_round_f32_scaled(v * na, e))
+            k = min(pe, e)
+            r = _round_f32_scaled((pn << (pe - k)) + (nb << (e - k)), k)
         lut[v] = _saturate_u8(r) if math.isfinite(float(r)) else 0
     lut.flags.writeable = False  # shared by the cache
     return lut
