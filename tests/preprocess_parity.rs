@@ -12,6 +12,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 #[derive(Deserialize)]
 struct Golden {
+    digest: String,
     digest_hex_digits: usize,
     small: usize,
     ops: Vec<String>,
@@ -165,7 +166,7 @@ impl Tally {
         pixels: Option<&str>,
     ) {
         self.compared += 1;
-        let got = &common::sha256_hex(ours.as_raw())[..self.digits];
+        let got = &common::xxh3_128_hex(ours.as_raw())[..self.digits];
         let mut msg = None;
         if (ours.width(), ours.height()) != (rec.width, rec.height) {
             msg = Some(format!("size {}x{}", ours.width(), ours.height()));
@@ -236,6 +237,12 @@ fn check_image(t: &mut Tally, golden: &Golden, name: &str, g: &GrayImage) {
     }
 }
 
+/// The goldens name their digest; the comparison below computes XXH3-128 only.
+fn assert_xxh3_128_digests(golden: &Golden) {
+    assert_eq!(golden.digest, "xxh3_128", "the goldens' digest");
+    assert_eq!(golden.digest_hex_digits, 32, "XXH3-128 is 32 hex digits");
+}
+
 fn finish(t: Tally, expected: usize) {
     let n = t.failures.len();
     for f in t.failures.iter().take(40) {
@@ -250,6 +257,7 @@ fn finish(t: Tally, expected: usize) {
 fn every_fixture_every_operation_matches_opencv() {
     let golden: Golden = common::read_golden("preprocess.json");
     assert_required_spread(&golden.ops);
+    assert_xxh3_128_digests(&golden);
     assert_eq!(
         golden.sweep_thresholds,
         (0..=255).step_by(5).collect::<Vec<u8>>()
@@ -292,6 +300,7 @@ fn every_fixture_every_operation_matches_opencv() {
 fn every_random_image_every_operation_matches_opencv() {
     let golden: Golden = common::read_golden("preprocess_random.json");
     assert_required_spread(&golden.ops);
+    assert_xxh3_128_digests(&golden);
     assert_eq!(golden.count, Some(random_images::COUNT));
     assert_eq!(golden.images.len(), random_images::COUNT);
     let mut t = Tally {

@@ -7,6 +7,7 @@ import struct
 
 import numpy as np
 import pytest
+import xxhash
 
 import seamark
 from seamark import aruco
@@ -18,6 +19,11 @@ DETECT_GOLDENS = sorted((GOLDEN / "detect").glob("*.json"))
 
 def sha256(b: bytes) -> str:
     return hashlib.sha256(b).hexdigest()
+
+
+def xxh3_128(b: bytes) -> str:
+    """The pre-processing goldens' digest (tests/fixtures/README.md)."""
+    return xxhash.xxh3_128_hexdigest(b)
 
 
 def pack(corners, ids=None) -> bytes:
@@ -98,6 +104,7 @@ def test_methods_match_the_papers_pipeline_in_opencv(golden, manifest):
 
 def test_preprocessing_functions_match_opencv(manifest):
     g = json.loads((GOLDEN / "preprocess.json").read_text())
+    assert g["digest"] == "xxh3_128"
     digits = g["digest_hex_digits"]
     ops = g["ops"]
     fns = {"method_clahe": seamark.preprocess_clahe, "method_normalize": seamark.preprocess_normalize}
@@ -113,11 +120,11 @@ def test_preprocessing_functions_match_opencv(manifest):
             if op in fns:
                 out = fns[op](gray)
                 assert out.shape == gray.shape and out.dtype == np.uint8
-                assert sha256(out.tobytes())[:digits] == want["out"][i], f"{name}: {op}"
+                assert xxh3_128(out.tobytes())[:digits] == want["out"][i], f"{name}: {op}"
                 checked += 1
         for t, digest in zip(g["sweep_thresholds"][::5], want["sweep"][::5]):
             out = seamark.preprocess_threshold(gray, t)
-            assert sha256(out.tobytes())[:digits] == digest, f"{name}: sweep t={t}"
+            assert xxh3_128(out.tobytes())[:digits] == digest, f"{name}: sweep t={t}"
             checked += 1
     assert checked == len(g["images"]) * (22 + len(g["sweep_thresholds"][::5]))
 

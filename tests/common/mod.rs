@@ -191,6 +191,12 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// Lower-case hex XXH3-128 of `bytes` (32 digits, the oracle's `common.xxh3_128`): the digest of
+/// the pre-processing goldens, which hash gigabytes per run (tests/fixtures/README.md).
+pub fn xxh3_128_hex(bytes: &[u8]) -> String {
+    format!("{:032x}", xxhash_rust::xxh3::xxh3_128(bytes))
+}
+
 /// Decodes a PNG that holds 8-bit gray pixels (the oracle's `gray/*.png`), without seamark.
 pub fn read_gray_png(path: &Path) -> image::GrayImage {
     let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -5,6 +5,7 @@ import json
 import os
 
 import numpy as np
+import xxhash
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 FIXTURES = os.path.join(ROOT, "tests", "fixtures")
@@ -56,6 +57,17 @@ def sha256(data):
     if isinstance(data, np.ndarray):
         data = np.ascontiguousarray(data).tobytes()
     return hashlib.sha256(data).hexdigest()
+
+
+def xxh3_128(data):
+    """XXH3-128 of the bytes (or of an array's row-major bytes), as 32 lower-case hex digits (the
+    canonical big-endian form; the Rust tests print the u128 of xxhash-rust's xxh3_128 with {:032x}).
+    A digest for large outputs (the pre-processing goldens): not cryptographic, but like the
+    truncated SHA-256 it replaces, 128 bits, and 20-30 times faster where the Rust suite runs
+    emulated (qemu-user, Wasmtime)."""
+    if isinstance(data, np.ndarray):
+        data = np.ascontiguousarray(data).tobytes()
+    return xxhash.xxh3_128_hexdigest(data)
 
 
 def f32(v):

@@ -16,8 +16,10 @@ An operation is named by a spec string that the Rust tests parse (tests/preproce
     method_normalize         bitwise_not(normalize(g, 0, 255))
 
 The iterative-threshold sweep (t = 0, 5, ..., 255: THRESH_BINARY_INV at t, then blur 3x3) is
-stored per fixture. Digests are the first 32 hex digits (128 bits) of the SHA-256 of the output's
-row-major pixels; outputs of at most SMALL pixels are also stored in full (hex). The format is
+stored per fixture. Digests are the XXH3-128 of the output's row-major pixels (32 hex digits,
+common.xxh3_128; the files name it in "digest"): 7 GB of outputs are hashed per run of the
+Rust parity tests, and SHA-256 took 75-120 s of that under qemu-user. Outputs of at most SMALL
+pixels are also stored in full (hex). The format is
 documented in tests/fixtures/README.md.
 """
 
@@ -27,12 +29,13 @@ import cv2
 import numpy as np
 
 from . import random_images
-from .common import FIXTURES, GOLDEN, ROOT, sha256, write_json
+from .common import FIXTURES, GOLDEN, ROOT, sha256, write_json, xxh3_128
 from .corpus import opencv_gray
 from .cpu import normalize_minmax
 
 SMALL = 256
 DIGEST = 32
+DIGEST_NAME = "xxh3_128"
 
 CLIPS = ["0", "1", "2", "40", "1e12"]
 GRIDS = ["1x1", "8x8", "4x6", "16x16"]
@@ -101,7 +104,7 @@ def sweep(g):
 
 def digest(img):
     assert img.dtype == np.uint8 and img.ndim == 2
-    return sha256(img)[:DIGEST]
+    return xxh3_128(img)[:DIGEST]
 
 
 def record(g, ops, with_sweep):
@@ -140,12 +143,12 @@ def export():
         fx[e["name"]] = record(g, ops, True)
     write_json(
         os.path.join(GOLDEN, "preprocess.json"),
-        {"digest_hex_digits": DIGEST, "small": SMALL, "ops": ops, "sweep_thresholds": SWEEP, "images": fx},
+        {"digest": DIGEST_NAME, "digest_hex_digits": DIGEST, "small": SMALL, "ops": ops, "sweep_thresholds": SWEEP, "images": fx},
     )
     rnd = {}
     for i, img, _kind in random_images.images():
         rnd[str(i)] = record(img, ops, False)
     write_json(
         os.path.join(GOLDEN, "preprocess_random.json"),
-        {"digest_hex_digits": DIGEST, "small": SMALL, "ops": ops, "count": random_images.COUNT, "images": rnd},
+        {"digest": DIGEST_NAME, "digest_hex_digits": DIGEST, "small": SMALL, "ops": ops, "count": random_images.COUNT, "images": rnd},
     )
