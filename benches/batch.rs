@@ -6,7 +6,7 @@
 //! The detection throughput benchmark (1080p frames, 2 threads vs 1, vs OpenCV) is added when
 //! `detect` is wired.
 //!
-//! Run: `cargo bench --bench batch`.
+//! Run: `cargo bench -p seamark-benches --bench batch`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use image::GrayImage;

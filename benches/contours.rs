@@ -8,7 +8,6 @@ use seamark::Point;
 use seamark::contours::{ContourFinder, Contours, find_contours};
 use seamark::polygon::{approx_poly_dp_into, is_contour_convex};
 use std::hint::black_box;
-use std::path::Path;
 
 const IMAGES: [&str; 3] = [
     "uw_1080p_10_inv_at23",
@@ -17,9 +16,7 @@ const IMAGES: [&str; 3] = [
 ];
 
 fn load(name: &str) -> GrayImage {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/golden/contours")
-        .join(format!("{name}.png"));
+    let path = seamark_benches::repo_file(&format!("tests/fixtures/golden/contours/{name}.png"));
     image::open(&path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .into_luma8()

@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
     for &(name, file) in FILES {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+        let path = seamark_benches::repo_file(file);
         for read in [Read::Grayscale, Read::Color] {
             let params = DecodeParams {
                 read: Some(read),

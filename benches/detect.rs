@@ -11,7 +11,7 @@ use std::time::Duration;
 
 /// OpenCV's gray image of a fixture (the oracle's PNG for JPEGs).
 fn frame(name: &str) -> GrayImage {
-    let root = env!("CARGO_MANIFEST_DIR");
+    let root = seamark_benches::repo().display();
     let gray = format!("{root}/tests/fixtures/gray/{name}.png");
     let path = if std::path::Path::new(&gray).exists() {
         gray

@@ -3,7 +3,7 @@
 //! coefficients, float32 corners with and without noise). `tools/bench/pose_opencv.py` times
 //! OpenCV on the same inputs and prints the ratio table.
 //!
-//! cargo bench --bench pose
+//! cargo bench -p seamark-benches --bench pose
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use seamark::pose::{
@@ -29,9 +29,8 @@ struct Case {
 }
 
 fn cases() -> Vec<(Camera, f64, [[f32; 2]; 4])> {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/golden/pose/markers.json"
+    let text = std::fs::read_to_string(seamark_benches::repo_file(
+        "tests/fixtures/golden/pose/markers.json",
     ))
     .expect("markers.json (run the oracle stage `pose`)");
     let cases: Vec<Case> = serde_json::from_str(&text).unwrap();

@@ -12,22 +12,18 @@ use std::hint::black_box;
 use std::time::Duration;
 
 fn frame() -> GrayImage {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/gray/uw_1080p_10_inv.png"
-    );
-    match image::open(path).expect("fixture frame") {
+    let path = seamark_benches::repo_file("tests/fixtures/gray/uw_1080p_10_inv.png");
+    match image::open(&path).expect("fixture frame") {
         image::DynamicImage::ImageLuma8(g) => g,
-        _ => panic!("{path}: not 8-bit gray"),
+        _ => panic!("{}: not 8-bit gray", path.display()),
     }
 }
 
 fn bench(c: &mut Criterion) {
     let g = frame();
     assert_eq!(g.dimensions(), (1920, 1080));
-    let colour = image::open(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/images/synthetic/uw_1080p_10_inv.jpg"
+    let colour = image::open(seamark_benches::repo_file(
+        "tests/fixtures/images/synthetic/uw_1080p_10_inv.jpg",
     ))
     .expect("fixture")
     .to_rgb8();

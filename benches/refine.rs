@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    seamark_benches::repo()
 }
 
 fn frame() -> image::GrayImage {

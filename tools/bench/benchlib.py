@@ -45,6 +45,6 @@ def time_calls(f, budget=1.0, min_calls=5):
 
 
 def cargo_bench(name, threads=1):
-    """Runs `cargo bench --bench <name>` with RAYON_NUM_THREADS=<threads>; output on stderr."""
+    """Runs `cargo bench -p seamark-benches --bench <name>` with RAYON_NUM_THREADS=<threads>; output on stderr."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    subprocess.run(["cargo", "bench", "--bench", name], cwd=ROOT, env=env, check=True, stdout=sys.stderr)
+    subprocess.run(["cargo", "bench", "-p", "seamark-benches", "--bench", name], cwd=ROOT, env=env, check=True, stdout=sys.stderr)

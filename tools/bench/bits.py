@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""OpenCV 4.14's per-candidate cost of bit extraction, for comparison with `cargo bench --bench bits`.
+"""OpenCV 4.14's per-candidate cost of bit extraction, for comparison with `cargo bench -p seamark-benches --bench bits`.
 
 Times, single-threaded, on the detector candidates of the 1080p fixtures recorded in
 tests/fixtures/golden/bits.json (the same quads benches/bits.rs uses):

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """OpenCV 4.14's contour finding on the images of benches/contours.rs, single thread, next to
-criterion's estimates for seamark (run `cargo bench --bench contours` first, then this script
+criterion's estimates for seamark (run `cargo bench -p seamark-benches --bench contours` first, then this script
 right after, on the same machine).
 
 Usage: /tmp/ocv/bin/python tools/bench/contours_vs_opencv.py [--repeat N]

@@ -7,7 +7,7 @@ Usage (needs the oracle's Python with cv2, e.g. tools/oracle/.venv):
 
     tools/oracle/.venv/bin/python tools/bench/decode_vs_opencv.py [--no-cargo] [--rounds N]
 
-Same method as preprocess_vs_opencv.py: OpenCV first, then N rounds of (`cargo bench --bench
+Same method as preprocess_vs_opencv.py: OpenCV first, then N rounds of (`cargo bench -p seamark-benches --bench
 decode`, OpenCV); each side reports its lowest median and its best over its runs. libjpeg-turbo
 uses its AVX2 code here (SIMD IDCT, upsampling and colour conversion); seamark's IDCT is compiled
 for AVX2 through run-time dispatch, the rest is portable Rust.

@@ -4,7 +4,7 @@ seamark's pose benchmark (the 120 marker cases of tests/fixtures/golden/pose/mar
 single-threaded, and prints a table against seamark's criterion results.
 
 Usage:
-    cargo bench --bench pose                      # seamark, writes target/criterion/pose/...
+    cargo bench -p seamark-benches --bench pose                      # seamark, writes target/criterion/pose/...
     /path/to/venv/bin/python tools/bench/pose_opencv.py
 
 The OpenCV times are per call from Python (cv2.solvePnP with float64 object points, float32
@@ -72,7 +72,7 @@ def main():
         ocv = time_opencv(cases, flags)
         sm = seamark_time(bench, n)
         if sm is None:
-            print(f"{label:<12} {ocv * 1e6:>12.2f} {'(run cargo bench --bench pose)':>31}")
+            print(f"{label:<12} {ocv * 1e6:>12.2f} {'(run cargo bench -p seamark-benches --bench pose)':>31}")
         else:
             print(f"{label:<12} {ocv * 1e6:>12.2f} {sm * 1e6:>13.2f} {ocv / sm:>16.1f}x")
 

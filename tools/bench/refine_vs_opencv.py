@@ -2,7 +2,7 @@
 """Times OpenCV (single thread) on the inputs of benches/refine.rs and prints the ratio against
 criterion's estimates (target/criterion/<bench>/new/estimates.json, median).
 
-Usage: cargo bench --bench refine && /tmp/ocv/bin/python tools/bench/refine_vs_opencv.py
+Usage: cargo bench -p seamark-benches --bench refine && /tmp/ocv/bin/python tools/bench/refine_vs_opencv.py
 """
 
 import json
