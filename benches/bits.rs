@@ -7,13 +7,9 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use seamark::PredefinedDictionary;
 use seamark::bits::{self, BitParams};
+use seamark_benches::repo;
 use serde_json::Value;
 use std::hint::black_box;
-use std::path::Path;
-
-fn root() -> &'static Path {
-    seamark_benches::repo()
-}
 
 fn corners(s: &str) -> [[f32; 2]; 4] {
     let v: Vec<f32> = s
@@ -34,12 +30,12 @@ fn load(
 ) {
     let meta = &golden["images"][name];
     let gray_json: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/fixtures/golden/gray.json")).unwrap(),
+        &std::fs::read_to_string(repo().join("tests/fixtures/golden/gray.json")).unwrap(),
     )
     .unwrap();
     let path = match gray_json[name]["png"].as_str() {
-        Some(png) => root().join(png),
-        None => root().join(format!("tests/fixtures/images/synthetic/{name}.png")),
+        Some(png) => repo().join(png),
+        None => repo().join(format!("tests/fixtures/images/synthetic/{name}.png")),
     };
     let image = image::open(&path).unwrap().into_luma8();
     assert_eq!(image.width(), 1920, "{name} is a 1080p fixture");
@@ -60,7 +56,7 @@ fn load(
 
 fn bench(c: &mut Criterion) {
     let golden: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/fixtures/golden/bits.json")).unwrap(),
+        &std::fs::read_to_string(repo().join("tests/fixtures/golden/bits.json")).unwrap(),
     )
     .unwrap();
     let mut group = c.benchmark_group("identify_candidate");

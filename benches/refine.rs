@@ -5,21 +5,17 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use seamark::pyramid::{aruco3_plan, pyr_down, resize_linear};
 use seamark::refine::{TermCriteria, corner_sub_pix, refine_candidate_lines};
+use seamark_benches::repo;
 use std::hint::black_box;
-use std::path::Path;
-
-fn root() -> &'static Path {
-    seamark_benches::repo()
-}
 
 fn frame() -> image::GrayImage {
-    let p = root().join("tests/fixtures/gray/air_1080p_1.png");
+    let p = repo().join("tests/fixtures/gray/air_1080p_1.png");
     image::open(&p).expect("air_1080p_1 gray png").into_luma8()
 }
 
 /// The first marker OpenCV detects in air_1080p_1 (golden/refine_detect.json, refinement NONE).
 fn marker_corners() -> [[f32; 2]; 4] {
-    let text = std::fs::read_to_string(root().join("tests/fixtures/golden/refine_detect.json"))
+    let text = std::fs::read_to_string(repo().join("tests/fixtures/golden/refine_detect.json"))
         .expect("refine_detect.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     let det = v["detections"]
@@ -42,7 +38,7 @@ type Quad = (Vec<[i32; 2]>, [[f32; 2]; 4]);
 
 /// The detector marker contour with the most points (golden/refine_contour.json).
 fn longest_marker_contour() -> Quad {
-    let text = std::fs::read_to_string(root().join("tests/fixtures/golden/refine_contour.json"))
+    let text = std::fs::read_to_string(repo().join("tests/fixtures/golden/refine_contour.json"))
         .expect("refine_contour.json");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     let mut best: Option<Quad> = None;
