@@ -89,7 +89,10 @@ def adaptive_png_inputs():
                            ("uw_1080p_10_inv_noisy_at23", noisy, 23)]:
         b = cv2.adaptiveThreshold(src, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, win, 7)
         path = os.path.join(GOLDEN, "contours", f"{name}.png")
-        ok, png = cv2.imencode(".png", b, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        # zlib level 6: level 9 spent 6 s on each noisy image (10^5 contours) for 12 % less
+        # size, in each of the golden check's five regenerations per CI run. Only the pixels
+        # are read (the contour tests, benches/contours.rs).
+        ok, png = cv2.imencode(".png", b, [cv2.IMWRITE_PNG_COMPRESSION, 6])
         assert ok
         write_bytes(path, png.tobytes())
         yield {"source": "png", "file": rel(path), "name": name}, b
@@ -304,7 +307,7 @@ def check_tru(binary, contours):
 def packed(contours):
     """The contours' lengths (int64) and all their points in one (N, 2) int32 array: one numpy
     comparison or serialisation for 10^5 contours instead of one per contour."""
-    lengths = np.fromiter((len(c) for c in contours), np.int64, len(contours))
+    lengths = np.fromiter(map(len, contours), np.int64, len(contours))
     if not contours:
         return lengths, np.empty((0, 2), np.int32)
     return lengths, np.concatenate(contours).astype(np.int32, copy=False).reshape(-1, 2)
