@@ -119,8 +119,11 @@ pub fn quad_from_contour(
 ) -> Result<(), Error> {
     let max_side = i64::from(w.max(h));
     let len = points.len();
-    polygon::approx_poly_dp_into(points, len as f64 * filter.accuracy_rate, true, approx)?;
-    if approx.len() != 4 || !polygon::is_contour_convex(approx) {
+    let eps = len as f64 * filter.accuracy_rate;
+    if !polygon::approx_closed_poly_dp_at_most(points, eps, 4, approx)?
+        || approx.len() != 4
+        || !polygon::is_contour_convex(approx)
+    {
         return Ok(());
     }
     let mut min_dist_sq = (max_side * max_side) as f64;

@@ -42,9 +42,9 @@
 //! [`find_contours`] returns every contour as its own `Vec`. The detector, which sees 10⁵
 //! contours per threshold scale and keeps a few hundred, should use a [`ContourFinder`] (reusable
 //! buffers, one per thread) with a length filter: every border is still traced (the marks need
-//! it; [`ContourFinder::visit_written`] skips only components too small for any kept contour)
-//! but only the kept ones are stored, all in one flat point buffer ([`Contours`]); after the
-//! first image of a size nothing is allocated.
+//! it; [`ContourFinder::visit_written`] skips only components, and holes, too small for any
+//! kept contour) but only the kept ones are stored, all in one flat point buffer
+//! ([`Contours`]); after the first image of a size nothing is allocated.
 
 use image::GrayImage;
 
@@ -62,6 +62,9 @@ const VISITED: u8 = 2;
 /// Foreground on a traced border whose east neighbour was examined and is background
 /// (OpenCV: `nbd | 0x80`, "right" flag).
 const RIGHT: u8 = 3;
+/// Background of a hole filled instead of traced ([`Tracer::fill_if_short_hole`]): nonzero, so
+/// that the scan's masks see no event on it, and neither [`FG`] nor [`RIGHT`].
+const FILLED_HOLE: u8 = 4;
 
 /// Chain-code steps: 0 = E, 1 = NE, 2 = N, 3 = NW, 4 = W, 5 = SW, 6 = S, 7 = SE.
 const DX: [i32; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
@@ -309,7 +312,9 @@ impl ContourFinder {
     /// with it. On noisy adaptive-threshold images most contours are such specks
     /// (`benches/contours.rs`, `finder_visit_quads`), and most specks single pixels: those are
     /// found for a whole 64-column block at once from the masks of the rows above, at and
-    /// below it, and simply left out of the scan's events (`Tracer::isolated`).
+    /// below it, and simply left out of the scan's events (`Tracer::isolated`). Likewise a
+    /// hole of up to four pixels whose border is too short is filled instead of traced
+    /// (`Tracer::fill_if_short_hole`, with the argument why that changes no other border).
     pub fn visit_written<F: FnMut(&[Point])>(
         &mut self,
         min_len: usize,
@@ -408,6 +413,10 @@ fn trace_filtered(mut tracer: Tracer<'_>, min_len: usize, max_len: usize, out: &
 
 /// Largest component [`Tracer::erase_if_small`] looks for.
 const SMALL_MAX: usize = 63;
+/// Largest hole [`Tracer::fill_if_short_hole`] fills: most holes short enough are of one to
+/// four pixels, and a fill that has to give up on a larger hole costs more than it saves
+/// (swept images of the iterative method have many large holes).
+const HOLE_MAX: usize = 4;
 /// A pixel of the component [`Tracer::erase_if_small`] is filling.
 const FILLING: u8 = 1;
 
@@ -421,8 +430,10 @@ struct Tracer<'a> {
     /// Components of at most this many pixels are erased instead of traced (0: none).
     small: usize,
     /// [`erase_if_small`](Self::erase_if_small)'s queue, kept here so that it is not
-    /// initialised again for every speck.
+    /// initialised again for every speck; also [`fill_if_short_hole`](Self::fill_if_short_hole)'s.
     fill: [usize; SMALL_MAX],
+    /// The padded columns of `fill`'s pixels ([`fill_if_short_hole`](Self::fill_if_short_hole)).
+    fill_x: [usize; SMALL_MAX],
 }
 
 impl<'a> Tracer<'a> {
@@ -439,6 +450,7 @@ impl<'a> Tracer<'a> {
             off,
             small: 0,
             fill: [0; SMALL_MAX],
+            fill_x: [0; SMALL_MAX],
         }
     }
 
@@ -490,6 +502,88 @@ impl<'a> Tracer<'a> {
         true
     }
 
+    /// If the hole whose first pixel (in raster order) is `q0`, at padded column `x0`, has at
+    /// most [`HOLE_MAX`] pixels and can have no border of `4·small + 1` points or more — nor
+    /// can anything inside it — fills it with [`FILLED_HOLE`] and returns true; otherwise
+    /// leaves the labels as they were (`4·small < min_len`, see `visit_written`).
+    ///
+    /// A hole is a 4-connected region of background enclosed by one component. The scan meets
+    /// it first at `q0`, whose left neighbour `p0` is foreground and not yet marked "right": a
+    /// pixel is marked so only by a trace that examined its east neighbour, and every
+    /// background pixel a trace examines belongs to the region that border bounds. The hole's
+    /// border passes only through foreground pixels with a 4-neighbour in the hole (Suzuki &
+    /// Abe's border points), each at most four times (once per background gap around it), so
+    /// it has at most `4·P` points, `P` being the number of (hole pixel, foreground
+    /// 4-neighbour) pairs, counted by the fill. Components inside the hole lie in its bounding
+    /// box, off its own pixels, so none has a border longer than `4·(bw·bh − m)` (a component
+    /// of `n` pixels has none longer than `4n`, see [`ContourFinder::visit_written`]).
+    ///
+    /// When both bounds are at most `4·small`, no border the hole's trace would find, nor any
+    /// border inside it, is one the caller keeps. Filling the hole with a nonzero label leaves
+    /// every other border as it was: a trace examines only background of the region its
+    /// border bounds before it stops at the next foreground pixel, so a filled pixel is never
+    /// examined where it was, and every step stops on the same pixel. The marks the hole's
+    /// trace would have made are read by no later event either: its "right" marks only decide
+    /// events on the hole's own pixels, which have none once they are nonzero (the scan also
+    /// checks the labels behind its stale row masks, see [`scan`](Self::scan)), and the
+    /// foreground pixels right of other background pixels are marked by those regions' own
+    /// traces, which come earlier in raster order. Components inside the hole are left
+    /// untraced (their left neighbours are no longer background).
+    fn fill_if_short_hole(&mut self, q0: usize, x0: usize) -> bool {
+        let labels = &mut *self.labels;
+        let (pw, ph, limit) = (self.pw, self.ph, self.small);
+        let (fill, fill_x) = (&mut self.fill, &mut self.fill_x);
+        let last_row = (ph - 1) * pw;
+        fill[0] = q0;
+        fill_x[0] = x0;
+        labels[q0] = FILLING;
+        let (mut n, mut head, mut pairs) = (1usize, 0usize, 0usize);
+        let (mut x_lo, mut x_hi, mut i_lo, mut i_hi) = (x0, x0, q0, q0);
+        let mut short = true;
+        'fill: while head < n {
+            let (i, x) = (fill[head], fill_x[head]);
+            head += 1;
+            // Background reaching the padding is outside every component, not a hole.
+            if x == 0 || x == pw - 1 || i < pw || i >= last_row {
+                short = false;
+                break;
+            }
+            (x_lo, x_hi) = (x_lo.min(x), x_hi.max(x));
+            (i_lo, i_hi) = (i_lo.min(i), i_hi.max(i));
+            for (j, xj) in [(i + 1, x + 1), (i - pw, x), (i - 1, x - 1), (i + pw, x)] {
+                match labels[j] {
+                    BG => {
+                        if n == HOLE_MAX {
+                            short = false;
+                            break 'fill;
+                        }
+                        labels[j] = FILLING;
+                        fill[n] = j;
+                        fill_x[n] = xj;
+                        n += 1;
+                    }
+                    FILLING => {}
+                    _ => {
+                        pairs += 1;
+                        if pairs > limit {
+                            short = false;
+                            break 'fill;
+                        }
+                    }
+                }
+            }
+        }
+        if short {
+            let (bw, bh) = (x_hi - x_lo + 1, i_hi / pw - i_lo / pw + 1);
+            short = bw * bh - n <= limit;
+        }
+        let value = if short { FILLED_HOLE } else { BG };
+        for &p in &fill[..n] {
+            labels[p] = value;
+        }
+        short
+    }
+
     /// Raster scan; calls `done(points, start, len)` after each traced contour of `len` points,
     /// whose points are `points[start..]` — all of them when `len <= max_len`, otherwise only
     /// the first `max_len` (a contour longer than any the caller keeps is still traced, for
@@ -500,7 +594,11 @@ impl<'a> Tracer<'a> {
     /// and the first background pixels after runs (hole borders start left of them unless that
     /// pixel is marked "right"), in column order. Tracing only relabels foreground pixels, so a
     /// mask stays valid while its row is scanned; the labels themselves are read when an event
-    /// is reached.
+    /// is reached. A speck's erasure or a hole's fill (with `small > 0`) can change the row
+    /// after its mask was made. An erased speck makes no event of its own (a pixel next to it
+    /// was part of it); for the fills, every event also checks the two labels that make it
+    /// one: a run start needs background on its left, a hole's start background itself.
+    /// (Checking them only after a fill in the row compiled to a slower scan.)
     fn scan<F: FnMut(&mut Vec<Point>, usize, usize)>(
         &mut self,
         points: &mut Vec<Point>,
@@ -535,8 +633,9 @@ impl<'a> Tracer<'a> {
                     events &= events - 1;
                     let x = block + j;
                     if nz >> j & 1 == 1 {
-                        // Start of a run of foreground: its left neighbour is background.
-                        if self.labels[row0 + x] == FG {
+                        // Start of a run of foreground: its left neighbour is background
+                        // (unless a hole filled since the mask was made ends there).
+                        if self.labels[row0 + x] == FG && self.labels[row0 + x - 1] == BG {
                             if self.small > 0 && self.erase_if_small(row0 + x) {
                                 continue;
                             }
@@ -551,8 +650,14 @@ impl<'a> Tracer<'a> {
                             );
                             done(points, start, len);
                         }
-                    } else if !matches!(self.labels[row0 + x - 1], RIGHT | BG) {
-                        // The first background pixel after a run.
+                    } else if !matches!(self.labels[row0 + x - 1], RIGHT | BG)
+                        && self.labels[row0 + x] == BG
+                    {
+                        // The first background pixel after a run (not of a hole filled since
+                        // the mask was made), and a hole's first pixel: filled if it is short.
+                        if self.small > 0 && self.fill_if_short_hole(row0 + x, x) {
+                            continue;
+                        }
                         let start = points.len();
                         let len = self.trace(
                             row0 + x - 1,

@@ -44,6 +44,38 @@ pub fn approx_poly_dp_into(
     closed: bool,
     out: &mut Vec<Point>,
 ) -> Result<(), Error> {
+    approx_poly_dp_up_to(points, epsilon, closed, out, usize::MAX).map(|_| ())
+}
+
+/// [`approx_poly_dp_into`] of a closed curve for a caller that needs the result only when it
+/// has at most `max_vertices` vertices (the ArUco detector keeps quadrilaterals): returns
+/// `Ok(false)`, `out` cleared, as soon as the splitting shows that it has more, and otherwise
+/// `Ok(true)` with `out` exactly [`approx_poly_dp`]'s result (which may still have more).
+///
+/// Why that can be known early: every slice on the splitting stack keeps at least its start
+/// point, so the splitting ends with at least `kept + slices` vertices, and the clean-up
+/// (step 3) drops at most every other one (after dropping a vertex it moves on two), i.e. at
+/// most `⌈n/2⌉` of `n`. So from `2·max_vertices + 2` on the result has more than
+/// `max_vertices`.
+pub fn approx_closed_poly_dp_at_most(
+    points: &[Point],
+    epsilon: f64,
+    max_vertices: usize,
+    out: &mut Vec<Point>,
+) -> Result<bool, Error> {
+    let give_up_at = max_vertices.saturating_mul(2).saturating_add(2);
+    approx_poly_dp_up_to(points, epsilon, true, out, give_up_at)
+}
+
+/// [`approx_poly_dp_into`]; gives up (`Ok(false)`, `out` cleared) once the splitting has
+/// `give_up_at` vertices kept or pending.
+fn approx_poly_dp_up_to(
+    points: &[Point],
+    epsilon: f64,
+    closed: bool,
+    out: &mut Vec<Point>,
+    give_up_at: usize,
+) -> Result<bool, Error> {
     out.clear();
     if epsilon.is_nan() || !(0.0..1e30).contains(&epsilon) {
         return Err(Error::InvalidArgument(format!(
@@ -52,7 +84,7 @@ pub fn approx_poly_dp_into(
     }
     let count = points.len();
     if count == 0 {
-        return Ok(());
+        return Ok(true);
     }
     if count > i32::MAX as usize {
         return Err(Error::InvalidArgument(
@@ -132,6 +164,10 @@ pub fn approx_poly_dp_into(
 
     // 3. Recursive splitting.
     while let Some((s_start, s_end)) = stack.pop() {
+        if out.len() + stack.len() + 1 >= give_up_at {
+            out.clear();
+            return Ok(false);
+        }
         let end_pt = src[s_end];
         let start_pt = src[s_start];
         let pos = next(s_start);
@@ -190,7 +226,7 @@ pub fn approx_poly_dp_into(
     }
 
     cleanup(out, eps, closed);
-    Ok(())
+    Ok(true)
 }
 
 /// Whether every coordinate lies in `0..2^15`: then a squared distance `dx² + dy²` is below
@@ -520,5 +556,38 @@ mod tests {
         assert_eq!(point_polygon_test(&q, Point2f::new(2.0, 1.0), true), 1.0);
         assert_eq!(point_polygon_test(&q, Point2f::new(7.0, 4.0), true), -3.0);
         assert_eq!(point_polygon_test(&[], Point2f::new(0.0, 0.0), false), -1.0);
+    }
+
+    /// The clean-up never drops more than `⌈n/2⌉` of `n` vertices (what
+    /// [`approx_closed_poly_dp_at_most`] relies on), and that bound is reached: random polygons
+    /// on a small grid with a large epsilon, where most vertices lie near their neighbours'
+    /// chord.
+    #[test]
+    fn cleanup_drops_at_most_every_other_vertex_and_can_drop_that_many() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 4000,
+            ..Config::default()
+        });
+        let reached = std::cell::Cell::new(false);
+        let polygons = (
+            prop::collection::vec((0i32..6, 0i32..6), 3..12),
+            0.0f64..8.0,
+        );
+        runner
+            .run(&polygons, |(v, eps)| {
+                let mut dst: Vec<Point> = v.iter().map(|&(x, y)| Point::new(x, y)).collect();
+                let n = dst.len();
+                cleanup(&mut dst, eps * eps, true);
+                let dropped = n - dst.len();
+                prop_assert!(dropped <= n.div_ceil(2), "{n} vertices, {dropped} dropped");
+                if n % 2 == 1 && dropped == n.div_ceil(2) {
+                    reached.set(true);
+                }
+                Ok(())
+            })
+            .unwrap();
+        assert!(reached.get(), "no odd polygon lost ⌈n/2⌉ vertices");
     }
 }

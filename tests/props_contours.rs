@@ -4,7 +4,9 @@ use image::GrayImage;
 use proptest::prelude::*;
 use seamark::Point;
 use seamark::contours::{ContourFinder, Contours, find_contours, find_contours_filtered};
-use seamark::polygon::{approx_poly_dp, arc_length, is_contour_convex};
+use seamark::polygon::{
+    approx_closed_poly_dp_at_most, approx_poly_dp, arc_length, is_contour_convex,
+};
 use std::collections::HashSet;
 
 /// A random binary image up to `max`×`max` (sides may be 0), foreground values 1..=255.
@@ -62,6 +64,44 @@ fn walks(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Valu
         }
         img
     })
+}
+
+/// A random `w × h` image that is foreground but for holes: up to 40 4-connected walks of
+/// background of up to 40 steps (compact or thin holes, single pixels, holes that merge or reach
+/// the image's edge), then up to 12 foreground pixels put back anywhere, some of them inside
+/// holes (components enclosed by a hole). The holes reach the sizes at which
+/// [`ContourFinder::visit_written`] stops filling them untraced.
+fn holes(w: std::ops::Range<u32>, h: std::ops::Range<u32>) -> impl Strategy<Value = GrayImage> {
+    let walk = (
+        0u32..1000,
+        0u32..1000,
+        prop::collection::vec(0usize..4, 0..40),
+    );
+    let dot = (0u32..1000, 0u32..1000);
+    (
+        w,
+        h,
+        prop::collection::vec(walk, 0..40),
+        prop::collection::vec(dot, 0..12),
+    )
+        .prop_map(|(w, h, walks, dots)| {
+            const DX: [i64; 4] = [1, 0, -1, 0];
+            const DY: [i64; 4] = [0, -1, 0, 1];
+            let mut img = GrayImage::from_pixel(w, h, image::Luma([255]));
+            for (x, y, steps) in walks {
+                let (mut x, mut y) = (i64::from(x % w), i64::from(y % h));
+                img.put_pixel(x as u32, y as u32, image::Luma([0]));
+                for d in steps {
+                    x = (x + DX[d]).clamp(0, i64::from(w) - 1);
+                    y = (y + DY[d]).clamp(0, i64::from(h) - 1);
+                    img.put_pixel(x as u32, y as u32, image::Luma([0]));
+                }
+            }
+            for (x, y) in dots {
+                img.put_pixel(x % w, y % h, image::Luma([255]));
+            }
+            img
+        })
 }
 
 /// [`ContourFinder::visit_written`] on `img` written into the finder's buffer visits (in reverse)
@@ -208,6 +248,15 @@ proptest! {
         check_visited(&img, lo, lo + span)?;
     }
 
+    /// Holes around the size limit of the untraced fill: `lo` from 0 to 199 (holes with up to
+    /// 49 pairs of a hole pixel and a foreground 4-neighbour filled), borders kept from `lo` on.
+    #[test]
+    fn written_and_visited_equals_filtered_for_holes_near_the_fill_limit(
+        img in holes(1..90, 1..70), lo in 0usize..200, span in 0usize..300,
+    ) {
+        check_visited(&img, lo, lo + span)?;
+    }
+
     #[test]
     fn visitor_sees_the_reverse_order(img in binary(20)) {
         let all = find_contours(&img).unwrap();
@@ -304,6 +353,32 @@ proptest! {
         let integer = approx_moved((0, 0));
         prop_assert_eq!(&integer, &approx_moved((32_700, 32_740)));
         prop_assert_eq!(&integer, &approx_moved((-40_000, 50_000)));
+    }
+
+    /// `approx_closed_poly_dp_at_most(.., k, ..)` gives `approx_poly_dp`'s result whenever that
+    /// has at most `k` vertices, and gives up only on results with more: on contours of random
+    /// images and on random point lists (whose approximations have many vertices).
+    #[test]
+    fn approx_at_most_gives_up_only_on_results_with_more_vertices(
+        img in binary(32),
+        pts in proptest::collection::vec((0i32..40, 0i32..40), 0..200),
+        rate in 0.0f64..0.15,
+        k in 0usize..12,
+    ) {
+        let pts: Vec<Point> = pts.into_iter().map(|(x, y)| Point::new(x, y)).collect();
+        let contours = find_contours(&img).unwrap();
+        let mut out = vec![Point::new(-1, -1)];
+        for curve in contours.iter().map(|c| c.points.as_slice()).chain([pts.as_slice()]) {
+            let eps = rate * curve.len() as f64;
+            let full = approx_poly_dp(curve, eps, true).unwrap();
+            let complete = approx_closed_poly_dp_at_most(curve, eps, k, &mut out).unwrap();
+            if complete {
+                prop_assert_eq!(&out, &full);
+            } else {
+                prop_assert!(full.len() > k, "gave up on {} vertices, k = {}", full.len(), k);
+                prop_assert!(out.is_empty());
+            }
+        }
     }
 
     #[test]
