@@ -559,9 +559,10 @@ mod tests {
     }
 
     /// The clean-up never drops more than `⌈n/2⌉` of `n` vertices (what
-    /// [`approx_closed_poly_dp_at_most`] relies on), and that bound is reached: random polygons
-    /// on a small grid with a large epsilon, where most vertices lie near their neighbours'
-    /// chord.
+    /// [`approx_closed_poly_dp_at_most`] relies on): random polygons on a small grid with a
+    /// large epsilon, where most vertices lie near their neighbours' chord; and an odd polygon
+    /// that does lose `⌈n/2⌉` (one of those the random search finds), so that giving up at
+    /// `2k + 1` vertices would be wrong.
     #[test]
     fn cleanup_drops_at_most_every_other_vertex_and_can_drop_that_many() {
         use proptest::prelude::*;
@@ -570,7 +571,6 @@ mod tests {
             cases: 4000,
             ..Config::default()
         });
-        let reached = std::cell::Cell::new(false);
         let polygons = (
             prop::collection::vec((0i32..6, 0i32..6), 3..12),
             0.0f64..8.0,
@@ -582,12 +582,11 @@ mod tests {
                 cleanup(&mut dst, eps * eps, true);
                 let dropped = n - dst.len();
                 prop_assert!(dropped <= n.div_ceil(2), "{n} vertices, {dropped} dropped");
-                if n % 2 == 1 && dropped == n.div_ceil(2) {
-                    reached.set(true);
-                }
                 Ok(())
             })
             .unwrap();
-        assert!(reached.get(), "no odd polygon lost ⌈n/2⌉ vertices");
+        let mut seven = p(&[(3, 1), (4, 3), (2, 3), (1, 5), (1, 2), (2, 1), (3, 1)]);
+        cleanup(&mut seven, 4.9 * 4.9, true);
+        assert_eq!(seven.len(), 3, "{seven:?}");
     }
 }
