@@ -433,7 +433,7 @@ struct Tracer<'a> {
     /// initialised again for every speck; also [`fill_if_short_hole`](Self::fill_if_short_hole)'s.
     fill: [usize; SMALL_MAX],
     /// The padded columns of `fill`'s pixels ([`fill_if_short_hole`](Self::fill_if_short_hole)).
-    fill_x: [usize; SMALL_MAX],
+    fill_x: [usize; HOLE_MAX],
 }
 
 impl<'a> Tracer<'a> {
@@ -450,7 +450,7 @@ impl<'a> Tracer<'a> {
             off,
             small: 0,
             fill: [0; SMALL_MAX],
-            fill_x: [0; SMALL_MAX],
+            fill_x: [0; HOLE_MAX],
         }
     }
 
@@ -598,7 +598,10 @@ impl<'a> Tracer<'a> {
     /// after its mask was made. An erased speck makes no event of its own (a pixel next to it
     /// was part of it); for the fills, every event also checks the two labels that make it
     /// one: a run start needs background on its left, a hole's start background itself.
-    /// (Checking them only after a fill in the row compiled to a slower scan.)
+    /// (Checking them only after a fill in the row compiled to a slower scan.) Events that can
+    /// start nothing whatever happens before them in the row — run starts on marked pixels,
+    /// run ends after a pixel marked "right" — are dropped with the block's masks of unmarked
+    /// and "right" labels (most run starts in noisy images are on borders traced from above).
     fn scan<F: FnMut(&mut Vec<Point>, usize, usize)>(
         &mut self,
         points: &mut Vec<Point>,
@@ -610,11 +613,12 @@ impl<'a> Tracer<'a> {
         let last = pw - 2;
         for y in 1..self.ph - 1 {
             let row0 = y * pw;
-            // Foreground bit of the column left of the current block.
-            let mut carry = 0u64;
+            // Foreground and "right" bits of the column left of the current block.
+            let (mut carry, mut right_carry) = (0u64, 0u64);
             let mut base = 0usize;
             while base <= last {
-                let mut nz = foreground_mask(&self.labels[row0 + base..row0 + pw]);
+                let masks = label_masks(&self.labels[row0 + base..row0 + pw]);
+                let mut nz = masks.nonzero;
                 if self.small > 0 && nz != 0 {
                     // Single-pixel specks (most of them) settled for the whole block at once:
                     // left foreground and dropped from the events (see `isolated`).
@@ -622,7 +626,13 @@ impl<'a> Tracer<'a> {
                 }
                 let shifted = (nz << 1) | carry;
                 carry = nz >> 63;
-                let mut events = (nz ^ shifted) & columns_up_to(last - base);
+                let right_of_left = (masks.right << 1) | right_carry;
+                right_carry = masks.right >> 63;
+                // Run starts on marked pixels and run ends after a pixel marked "right" start
+                // nothing, now or later in the row: a mark is never undone (only the fills'
+                // temporary labels go back) and "right" is never overwritten.
+                let live = (nz & masks.unmarked) | (!nz & !right_of_left);
+                let mut events = (nz ^ shifted) & live & columns_up_to(last - base);
                 base += 64;
                 if events == 0 {
                     continue;
@@ -799,55 +809,99 @@ fn columns_up_to(k: usize) -> u64 {
 /// zero).
 #[inline]
 fn foreground_mask(row: &[u8]) -> u64 {
+    label_masks(row).nonzero
+}
+
+/// Three bit masks of up to 64 labels (bit `j` for `row[j]`; missing bytes count as
+/// background).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct LabelMasks {
+    /// Nonzero: foreground of the binary image, marked or not.
+    nonzero: u64,
+    /// Unmarked foreground ([`FG`]).
+    unmarked: u64,
+    /// Marked [`RIGHT`].
+    right: u64,
+}
+
+/// [`LabelMasks`] of the first 64 bytes of `row`.
+#[inline]
+fn label_masks(row: &[u8]) -> LabelMasks {
     if let Some(block) = row.first_chunk::<64>() {
-        block_mask(block)
+        block_masks(block)
     } else {
         let mut padded = [0u8; 64];
         padded[..row.len()].copy_from_slice(row);
-        block_mask(&padded)
+        block_masks(&padded)
     }
 }
 
-/// [`foreground_mask`] of a whole block: on x86-64 with SSE2 (part of its baseline, so always
+/// [`label_masks`] of a whole block: on x86-64 with SSE2 (part of its baseline, so always
 /// there; `pulp` holds the safe wrappers) sixteen bytes per compare and `pmovmskb`, elsewhere
 /// eight per `u64` ([`byte_flags`]). Both give the same bits (test `foreground_masks`).
 #[inline(always)]
-fn block_mask(block: &[u8; 64]) -> u64 {
+fn block_masks(block: &[u8; 64]) -> LabelMasks {
     #[cfg(target_arch = "x86_64")]
     if let Some(sse2) = pulp::core_arch::x86::Sse2::try_new() {
-        return block_mask_sse2(sse2, block);
+        return block_masks_sse2(sse2, block);
     }
-    block_mask_words(block)
+    block_masks_words(block)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn block_mask_sse2(sse2: pulp::core_arch::x86::Sse2, block: &[u8; 64]) -> u64 {
+fn block_masks_sse2(sse2: pulp::core_arch::x86::Sse2, block: &[u8; 64]) -> LabelMasks {
     use core::arch::x86_64::__m128i;
-    let zero = sse2._mm_setzero_si128();
-    let mut mask = 0u64;
-    for (k, chunk) in block.chunks_exact(16).enumerate() {
-        let bytes: [u8; 16] = chunk.try_into().expect("16-byte chunk");
-        let v: __m128i = pulp::cast(bytes);
-        let zeros = sse2._mm_movemask_epi8(sse2._mm_cmpeq_epi8(v, zero)) as u32;
-        mask |= u64::from(!zeros & 0xFFFF) << (16 * k);
+    let splat = |v: u8| -> __m128i { pulp::cast([v; 16]) };
+    let (zero, fg, right) = (splat(BG), splat(FG), splat(RIGHT));
+    let mut m = LabelMasks {
+        nonzero: 0,
+        unmarked: 0,
+        right: 0,
+    };
+    let chunks: [__m128i; 4] = core::array::from_fn(|k| {
+        let bytes: [u8; 16] = block[16 * k..16 * k + 16]
+            .try_into()
+            .expect("16-byte chunk");
+        pulp::cast(bytes)
+    });
+    let equal = |v: __m128i, c: __m128i| {
+        u64::from(sse2._mm_movemask_epi8(sse2._mm_cmpeq_epi8(v, c)) as u32)
+    };
+    for (k, &v) in chunks.iter().enumerate() {
+        m.nonzero |= (!equal(v, zero) & 0xFFFF) << (16 * k);
     }
-    mask
+    // Most blocks of a thresholded image are empty.
+    if m.nonzero != 0 {
+        for (k, &v) in chunks.iter().enumerate() {
+            m.unmarked |= equal(v, fg) << (16 * k);
+            m.right |= equal(v, right) << (16 * k);
+        }
+    }
+    m
 }
 
 #[inline(always)]
-fn block_mask_words(block: &[u8; 64]) -> u64 {
+fn block_masks_words(block: &[u8; 64]) -> LabelMasks {
     let mut words = [0u64; 8];
     for (w, c) in words.iter_mut().zip(block.chunks_exact(8)) {
         *w = u64::from_le_bytes(c.try_into().expect("8-byte chunk"));
     }
+    let mut m = LabelMasks {
+        nonzero: 0,
+        unmarked: 0,
+        right: 0,
+    };
     if words.iter().fold(0, |a, &w| a | w) == 0 {
-        return 0;
+        return m;
     }
-    words
-        .iter()
-        .enumerate()
-        .fold(0, |m, (k, &w)| m | byte_flags(w) << (8 * k))
+    let splat = |v: u8| u64::from_le_bytes([v; 8]);
+    for (k, &w) in words.iter().enumerate() {
+        m.nonzero |= byte_flags(w) << (8 * k);
+        m.unmarked |= (!byte_flags(w ^ splat(FG)) & 0xFF) << (8 * k);
+        m.right |= (!byte_flags(w ^ splat(RIGHT)) & 0xFF) << (8 * k);
+    }
+    m
 }
 
 /// Bit `i` set iff byte `i` of `w` (little-endian) is nonzero.
@@ -900,15 +954,39 @@ mod tests {
                 state ^= state << 13;
                 state ^= state >> 7;
                 state ^= state << 17;
+                // Nonzero bytes are mostly labels, some arbitrary.
                 *b = if (state >> 8) % 8 < round % 9 {
-                    state as u8 | 1
+                    match (state >> 16) % 8 {
+                        0 => VISITED,
+                        1 => RIGHT,
+                        2 => FILLED_HOLE,
+                        3 => FILLING,
+                        4 | 5 => FG,
+                        _ => state as u8 | 1,
+                    }
                 } else {
                     0
                 };
             }
-            let expected = (0..64).fold(0u64, |m, j| m | u64::from(block[j] != 0) << j);
-            assert_eq!(block_mask_words(&block), expected);
-            assert_eq!(block_mask(&block), expected);
+            let of =
+                |f: &dyn Fn(u8) -> bool| (0..64).fold(0u64, |m, j| m | u64::from(f(block[j])) << j);
+            let expected = LabelMasks {
+                nonzero: of(&|b| b != BG),
+                unmarked: of(&|b| b == FG),
+                right: of(&|b| b == RIGHT),
+            };
+            assert_eq!(block_masks_words(&block), expected);
+            assert_eq!(block_masks(&block), expected);
+            let short = &block[..(round % 65) as usize];
+            let cut = if short.len() == 64 {
+                u64::MAX
+            } else {
+                (1u64 << short.len()) - 1
+            };
+            let m = label_masks(short);
+            assert_eq!(m.nonzero, expected.nonzero & cut, "short row");
+            assert_eq!(m.unmarked, expected.unmarked & cut, "short row");
+            assert_eq!(m.right, expected.right & cut, "short row");
         }
         assert_eq!(columns_up_to(0), 1);
         assert_eq!(columns_up_to(62), u64::MAX >> 1);

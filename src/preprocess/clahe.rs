@@ -236,7 +236,9 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         }
         t
     });
-    let interpolate_row = |y: usize, out: &mut [u8]| {
+    // `g`: the row's packed table values, a buffer of `w` kept per worker (every value is
+    // written before it is read).
+    let interpolate_row = |y: usize, out: &mut [u8], g: &mut [u32]| {
         let tyf = y as f32 * inv_th - 0.5f32;
         let t1 = tyf.floor() as i64;
         let ya = tyf - t1 as f32;
@@ -248,7 +250,6 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
         let (xa, xa1) = (&xa[..n], &xa1[..n]);
         // Pass 1 (table look-ups, scalar): the four tiles' values of each pixel, packed into
         // one u32 (l11, l12, l21, l22 in its bytes).
-        let mut g = vec![0u32; w];
         if let Some(packed) = &packed {
             // One look-up per pixel in the band's packed tables.
             let tables = &packed[band * runs.len() * 256..][..runs.len() * 256];
@@ -280,11 +281,14 @@ fn clahe_with(image: &GrayImage, params: &ClaheParams, pack: bool) -> Result<Gra
     #[cfg(feature = "parallel")]
     out.par_chunks_mut(w)
         .enumerate()
-        .for_each(|(y, o)| interpolate_row(y, o));
+        .for_each_init(|| vec![0u32; w], |g, (y, o)| interpolate_row(y, o, g));
     #[cfg(not(feature = "parallel"))]
-    out.chunks_mut(w)
-        .enumerate()
-        .for_each(|(y, o)| interpolate_row(y, o));
+    {
+        let mut g = vec![0u32; w];
+        out.chunks_mut(w)
+            .enumerate()
+            .for_each(|(y, o)| interpolate_row(y, o, &mut g));
+    }
     Ok(super::image_from_vec(image.width(), image.height(), out))
 }
 
