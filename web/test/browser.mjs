@@ -115,7 +115,14 @@ try {
   const live = JSON.parse(await page.textContent('#result'));
   assert.equal(live.width, 320);
   const liveIds = live.markers.map((m) => m.id).sort((a, b) => a - b);
-  assert.deepEqual(liveIds, [3, 7], `camera frame markers: ${liveIds}`);
+  // The result is of whichever frame of the looping clip was current, so it is compared with
+  // the native binary's ids on every frame of the clip (it misses marker 3 on the last one).
+  const clipIds = execFileSync(bin, ['detect', '--dict', '4x4_50', '--method', 'none', '--inverted', '--quiet',
+    path.join(top, 'samples', 'clip.y4m')], { encoding: 'utf8' })
+    .trim().split('\n').map((l) => JSON.stringify(JSON.parse(l).markers.map((m) => m.id).sort((a, b) => a - b)));
+  assert.ok(clipIds.length > 1 && clipIds.filter((ids) => ids === '[3,7]').length > clipIds.length / 2,
+    `native ids on clip.y4m: ${clipIds}`);
+  assert.ok(clipIds.includes(JSON.stringify(liveIds)), `camera frame markers: ${liveIds}, not those of any frame of the clip (${[...new Set(clipIds)]})`);
   const fps = await page.textContent('#fps');
   await page.click('#camera');
   assert.equal(await page.textContent('#camera'), 'Start camera');
