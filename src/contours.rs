@@ -454,9 +454,85 @@ impl<'a> Tracer<'a> {
         }
     }
 
-    /// If the component whose first pixel (in raster order) is `i0` has at most `self.small`
-    /// pixels, sets it to background and returns true; otherwise leaves the labels as they were.
-    fn erase_if_small(&mut self, i0: usize) -> bool {
+    /// If the component whose first pixel (in raster order) is `i0`, at padded column `x0`, has
+    /// at most `self.small` pixels, sets it to background and returns true; otherwise leaves
+    /// the labels as they were. Settled from an 8×8 window of labels where the component lies
+    /// inside it ([`settle_in_window`](Self::settle_in_window), most specks), by a fill from
+    /// `i0` otherwise.
+    #[inline]
+    fn erase_if_small(&mut self, i0: usize, x0: usize) -> bool {
+        match self.settle_in_window(i0, x0) {
+            Some(erased) => erased,
+            None => self.erase_if_small_by_fill(i0),
+        }
+    }
+
+    /// [`erase_if_small`](Self::erase_if_small) from a window of 8 rows and 8 columns, rows
+    /// `y0 ..= y0 + 7` and columns `x0 − 3 ..= x0 + 4` around the first pixel `(x0, y0)`, as a
+    /// 64-bit mask of its unmarked foreground ([`FG`], the only label with its high bit set),
+    /// stored by columns (bit `8·c + r` for window row `r`, column `c`: each row's eight labels
+    /// give their high bits with one shift and one mask). The component is grown from the first
+    /// pixel by 8-neighbour dilations of the mask (symmetric, so the transposition does not
+    /// matter), each intersected with the foreground, until it stops growing. If it then touches
+    /// neither the window's first nor its last column nor its last row, it is the whole
+    /// component: every 8-neighbour of its pixels lies in the window, but for those in the row
+    /// above `y0`, which hold no pixel of it (`i0` is its first pixel in raster order, the fact
+    /// the fill starts from too). Its size decides; it is erased row by row, with no branch per
+    /// pixel. A component with more than `small` pixels in the window is settled too, wherever
+    /// it reaches. `None` when a component small in the window may reach out of it, or the
+    /// window out of the labels. Most specks fit: 95–97 % of those of 2 to 14 pixels in the
+    /// adaptive-threshold images of `noisy_1080p_normal_0.png` (windows 3, 13 and 23).
+    #[inline]
+    fn settle_in_window(&mut self, i0: usize, x0: usize) -> Option<bool> {
+        /// Bit 0 of every byte: window row 0 of each column.
+        const LOW: u64 = 0x0101_0101_0101_0101;
+        const ROW_FIRST: u64 = LOW;
+        const ROW_LAST: u64 = LOW << 7;
+        const COL_FIRST: u64 = 0xFF;
+        const COL_LAST: u64 = 0xFF << 56;
+        let pw = self.pw;
+        if x0 < 3 || x0 + 5 > pw {
+            return None;
+        }
+        let top_left = i0 - 3;
+        let window = self.labels.get_mut(top_left..top_left + 7 * pw + 8)?;
+        let mut rows = [0u64; 8];
+        let mut fg = 0u64;
+        for (r, row) in rows.iter_mut().enumerate() {
+            *row = u64::from_le_bytes(*window[r * pw..].first_chunk::<8>()?);
+            fg |= (*row >> 7 & LOW) << r;
+        }
+        let grow = |c: u64| {
+            let tall = c | (c << 1 & !ROW_FIRST) | (c >> 1 & !ROW_LAST);
+            (tall | tall << 8 | tall >> 8) & fg
+        };
+        // Two steps without a test (most specks are complete after one), then until it stops.
+        let mut component = grow(grow(1u64 << 24));
+        loop {
+            let grown = grow(component);
+            if grown == component {
+                break;
+            }
+            component = grown;
+        }
+        // What grew is part of the component even where it touches the window's edges: more
+        // pixels than `small` settle it (larger components mostly end here).
+        if component.count_ones() as usize > self.small {
+            return Some(false);
+        }
+        if component & (COL_FIRST | COL_LAST | ROW_LAST) != 0 {
+            return None;
+        }
+        for (r, &row) in rows[..7].iter().enumerate() {
+            let erase = (component >> r & LOW) * 0xFF;
+            window[r * pw..][..8].copy_from_slice(&(row & !erase).to_le_bytes());
+        }
+        Some(true)
+    }
+
+    /// [`erase_if_small`](Self::erase_if_small) by a fill from `i0` (a queue of at most
+    /// `self.small` pixels).
+    fn erase_if_small_by_fill(&mut self, i0: usize) -> bool {
         let labels = &mut *self.labels;
         // No single pixel comes here: the scan leaves those out of its events (`isolated`).
         let fill = &mut self.fill;
@@ -646,7 +722,7 @@ impl<'a> Tracer<'a> {
                         // Start of a run of foreground: its left neighbour is background
                         // (unless a hole filled since the mask was made ends there).
                         if self.labels[row0 + x] == FG && self.labels[row0 + x - 1] == BG {
-                            if self.small > 0 && self.erase_if_small(row0 + x) {
+                            if self.small > 0 && self.erase_if_small(row0 + x, x) {
                                 continue;
                             }
                             let start = points.len();
@@ -992,6 +1068,75 @@ mod tests {
         assert_eq!(columns_up_to(62), u64::MAX >> 1);
         assert_eq!(columns_up_to(63), u64::MAX);
         assert_eq!(columns_up_to(500), u64::MAX);
+    }
+
+    /// The window's answer is the fill's, labels included, for the first pixel of every
+    /// component of random images of several densities; both answers and the give-up occur.
+    #[test]
+    fn speck_window_agrees_with_the_fill() {
+        let (w, h) = (29usize, 23usize);
+        let (pw, ph) = (w + 2, h + 2);
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut seen = [0usize; 3]; // window: erased, kept; fell back to the fill
+        for round in 0..600 {
+            let density = 1 + round % 7; // in eighths
+            let mut labels = vec![BG; pw * ph];
+            for y in 1..=h {
+                for x in 1..=w {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if (state >> 20) % 8 < density as u64 {
+                        labels[y * pw + x] = FG;
+                    }
+                }
+            }
+            // The first pixel (raster order) of each 8-connected component.
+            let mut component = vec![usize::MAX; pw * ph];
+            let mut firsts = Vec::new();
+            for i in 0..pw * ph {
+                if labels[i] != FG || component[i] != usize::MAX {
+                    continue;
+                }
+                firsts.push(i);
+                let mut stack = vec![i];
+                component[i] = i;
+                while let Some(j) = stack.pop() {
+                    for (dx, dy) in DX.iter().zip(DY.iter()) {
+                        let k = (j as isize + *dx as isize + *dy as isize * pw as isize) as usize;
+                        if labels[k] == FG && component[k] == usize::MAX {
+                            component[k] = i;
+                            stack.push(k);
+                        }
+                    }
+                }
+            }
+            let small = 1 + round % 20;
+            for &i0 in &firsts {
+                let x0 = i0 % pw;
+                let mut by_window = labels.clone();
+                let mut tracer = Tracer::new(&mut by_window, pw, ph);
+                tracer.small = small;
+                let Some(erased) = tracer.settle_in_window(i0, x0) else {
+                    seen[2] += 1;
+                    continue;
+                };
+                let mut by_fill = labels.clone();
+                let mut tracer = Tracer::new(&mut by_fill, pw, ph);
+                tracer.small = small;
+                assert_eq!(
+                    erased,
+                    tracer.erase_if_small_by_fill(i0),
+                    "round {round}, pixel {i0}"
+                );
+                assert!(
+                    by_window == by_fill,
+                    "round {round}, pixel {i0}: labels differ"
+                );
+                seen[usize::from(!erased)] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 100), "{seen:?}");
     }
 
     #[test]
