@@ -589,4 +589,35 @@ mod tests {
         cleanup(&mut seven, 4.9 * 4.9, true);
         assert_eq!(seven.len(), 3, "{seven:?}");
     }
+
+    /// [`approx_closed_poly_dp_at_most`] cannot give up below `2k + 1`: this octagon (points on
+    /// a circle of radius 6, found by a search over such curves) keeps all eight vertices
+    /// through the splitting and loses every other one in the clean-up, so its result is a
+    /// quadrilateral (OpenCV 4.14's `approxPolyDP` gives the same four points), and giving up
+    /// at `2k = 8` would reject it. Whether `2k + 1` could ever be wrong is not shown: in
+    /// searches over 1.6·10⁷ random point lists and points on circles, no curve with a result of
+    /// `f` vertices reached `2f + 1` kept or pending; `2k + 2` is what the proof gives.
+    #[test]
+    fn giving_up_at_twice_the_vertices_would_be_wrong() {
+        let octagon = p(&[
+            (6, 0),
+            (4, 5),
+            (0, 6),
+            (-5, 4),
+            (-6, 0),
+            (-4, -5),
+            (0, -6),
+            (5, -4),
+        ]);
+        let eps = 2.121;
+        let full = approx_poly_dp(&octagon, eps, true).unwrap();
+        assert_eq!(full, p(&[(4, 5), (-5, 4), (-4, -5), (5, -4)]));
+        let mut out = Vec::new();
+        assert!(approx_closed_poly_dp_at_most(&octagon, eps, 4, &mut out).unwrap());
+        assert_eq!(out, full);
+        assert!(!approx_poly_dp_up_to(&octagon, eps, true, &mut out, 8).unwrap());
+        assert!(out.is_empty());
+        assert!(approx_poly_dp_up_to(&octagon, eps, true, &mut out, 9).unwrap());
+        assert_eq!(out, full);
+    }
 }
