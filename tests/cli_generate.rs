@@ -244,6 +244,159 @@ fn board_png_and_rig_give_the_boards_pose() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `generate board --ids`: the library's image of those ids (OpenCV's, by
+/// tests/generate_parity.rs's board_ids golden), an SVG and a rig file listing them, with which
+/// `detect --rig` uses every marker of the board; and what a list cannot be.
+#[test]
+fn board_of_listed_ids_and_its_rig() {
+    use seamark::generate::{GridBoard, board_image_with_ids, board_size_at_scale};
+    let dir = temp("generate-board-ids");
+    let (png, svg, rig) = (
+        dir.join("dock.png"),
+        dir.join("dock.svg"),
+        dir.join("dock.json"),
+    );
+    let geometry = [
+        "generate",
+        "board",
+        "--dict",
+        "4x4_50",
+        "--markers-x",
+        "3",
+        "--markers-y",
+        "2",
+        "--marker-length",
+        "0.1",
+        "--separation",
+        "0.02",
+    ];
+    let ids = [40u32, 41, 42, 7, 3, 12];
+    let mut args = geometry.to_vec();
+    args.extend([
+        "--ids",
+        "40-42,7,3,12",
+        "--px-per-metre",
+        "2000",
+        "--margin-px",
+        "40",
+        png.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+    ]);
+    let out = seamark(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("ids 40, 41, 42, 7, 3, 12"), "{err}");
+    let dict = PredefinedDictionary::Dict4x4_50.get();
+    let board = GridBoard {
+        markers_x: 3,
+        markers_y: 2,
+        marker_length: 0.1,
+        separation: 0.02,
+        first_id: 0,
+    };
+    let (w, h) = board_size_at_scale(dict, &board, 2000.0, 40, 1).unwrap();
+    let want = board_image_with_ids(dict, &board, &ids, w, h, 40, 1).unwrap();
+    let got = image::open(&png).unwrap().to_luma8();
+    assert_eq!(got, want);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&rig).unwrap()).unwrap();
+    assert_eq!(json["grid"]["ids"], serde_json::json!(ids), "{json}");
+    assert!(json["grid"].get("first_id").is_none(), "{json}");
+
+    let mut args = geometry.to_vec();
+    args.extend(["--ids", "40-42,7,3,12", svg.to_str().unwrap()]);
+    let out = seamark(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let titles: Vec<&str> = text
+        .split("<g><title>")
+        .skip(1)
+        .map(|t| t.split('<').next().unwrap())
+        .collect();
+    assert_eq!(titles, ["id 40", "id 41", "id 42", "id 7", "id 3", "id 12"]);
+
+    // The camera straight at the image from 1 m with f = 2000 px sees it at 2000 px per metre.
+    let cam = dir.join("cam.yml");
+    std::fs::write(
+        &cam,
+        format!(
+            "%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\ncamera_matrix: !!opencv-matrix\n   \
+             rows: 3\n   cols: 3\n   dt: d\n   data: [ 2000., 0., 39.5, 0., 2000., 39.5, 0., 0., 1. ]\n\
+             distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   \
+             data: [ 0., 0., 0., 0., 0. ]\n"
+        ),
+    )
+    .unwrap();
+    let out = common::seamark_cli()
+        .args(["detect", "--dict", "4x4_50", "--camera"])
+        .arg(&cam)
+        .arg("--rig")
+        .arg(&rig)
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let record: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut used: Vec<u64> = record["rig"]["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    used.sort_unstable();
+    assert_eq!(used, [3, 7, 12, 40, 41, 42], "{record}");
+    let tvec: [f64; 3] = serde_json::from_value(record["rig"]["tvec"].clone()).unwrap();
+    assert!(
+        tvec[0].abs() < 2e-3 && tvec[1].abs() < 2e-3 && (tvec[2] - 1.0).abs() < 1e-2,
+        "{tvec:?}"
+    );
+
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--ids", "40-42,7,3"],
+            "5 ids for a 3×2 board of 6 markers",
+        ),
+        (&["--ids", "1-5,3"], "id 3 appears twice"),
+        (&["--ids", "1-5,50"], "marker id 50 is not in DICT_4X4_50"),
+        (&["--ids", "1-5,x"], "expected e.g. 0-11,20"),
+        (&["--ids", "1-6", "--first-id", "3"], "cannot be used with"),
+    ];
+    for (flags, needle) in cases {
+        let (path, rig) = (dir.join("bad.png"), dir.join("bad.json"));
+        let mut args = geometry.to_vec();
+        args.extend_from_slice(flags);
+        args.extend([path.to_str().unwrap(), "--rig", rig.to_str().unwrap()]);
+        let out = seamark(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.contains(needle), "{flags:?}: {err}");
+        assert!(
+            !path.exists() && !rig.exists(),
+            "{flags:?}: a file was written"
+        );
+    }
+    // Repeated ids without a rig: drawn, as OpenCV draws them.
+    let path = dir.join("repeated.png");
+    let mut args = geometry.to_vec();
+    args.extend(["--ids", "1-5,3", path.to_str().unwrap()]);
+    let out = seamark(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn board_svg_is_true_size_and_bad_boards_write_nothing() {
     let dir = temp("generate-board-errors");

@@ -13,8 +13,9 @@ use seamark::generate::mesh::{
 use seamark::generate::preview::{View, render};
 use seamark::generate::{
     BackPattern, EnclosureShape, EnclosureSpec, GridBoard, Paper, SheetSpec, SvgSide, board_image,
-    board_rig_json, board_size_at_scale, board_svg, enclosure, marker_image, marker_svg, page_svg,
-    pages_pdf, parse_ids, sheet,
+    board_image_with_ids, board_rig_json, board_rig_json_with_ids, board_size_at_scale, board_svg,
+    board_svg_with_ids, describe_ids, enclosure, marker_image, marker_svg, page_svg, pages_pdf,
+    parse_ids, sheet,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -34,7 +35,7 @@ enum What {
     /// A grid board (PNG with the pixels of OpenCV's `GridBoard.generateImage`, or SVG at true
     /// size) and its rig file for `seamark detect --rig`:
     /// seamark generate board --dict NAME --markers-x X --markers-y Y --marker-length M
-    /// --separation S [--first-id K] [--px-per-metre P | --size WxH] OUT --rig RIG.json.
+    /// --separation S [--first-id K | --ids LIST] [--px-per-metre P | --size WxH] OUT --rig RIG.json.
     Board(BoardArgs),
     /// Markers to print at true size, with id and dictionary under each and cut marks, on as
     /// many pages as needed (PDF, or one SVG per page):
@@ -151,7 +152,8 @@ struct SheetArgs {
 #[derive(ClapArgs, Debug)]
 #[command(after_help = "\
 Lengths are in metres; the markers' ids run from --first-id row by row from the top-left, as
-cv2.aruco.GridBoard((X, Y), M, S, dictionary, ids) numbers them.
+cv2.aruco.GridBoard((X, Y), M, S, dictionary, ids) numbers them, or are those of --ids (numbers
+and inclusive ranges, row by row from the top-left, one per marker; with --rig all distinct).
 
 PNG: the image of board.generateImage((W, H), marginSize=MARGIN, borderBits=B) (OpenCV 4.14),
 byte for byte. Its size is --size WxH, or by default the board at --px-per-metre (margins added,
@@ -171,7 +173,9 @@ Examples:
   seamark generate board --dict 4x4_50 --markers-x 5 --markers-y 7 --marker-length 0.04 \\
       --separation 0.01 board.png --rig board.json
   seamark generate board --dict 4x4_50 --markers-x 5 --markers-y 7 --marker-length 0.04 \\
-      --separation 0.01 --size 600x850 --margin-px 10 board.png")]
+      --separation 0.01 --size 600x850 --margin-px 10 board.png
+  seamark generate board --dict 4x4_50 --markers-x 3 --markers-y 2 --marker-length 0.1 \\
+      --separation 0.02 --ids 40-42,7,3,12 dock.svg --rig dock.json")]
 struct BoardArgs {
     /// Dictionary (a name from `seamark dictionaries`: DICT_4X4_50 or 4x4_50).
     #[arg(long)]
@@ -191,6 +195,10 @@ struct BoardArgs {
     /// Id of the top-left marker.
     #[arg(long, default_value_t = 0, value_name = "K")]
     first_id: u32,
+    /// The markers' ids instead, row by row from the top-left: numbers and inclusive ranges,
+    /// e.g. 40-42,7,3,12 (one per marker).
+    #[arg(long, value_name = "LIST", conflicts_with = "first_id")]
+    ids: Option<String>,
     /// Resolution: pixels per metre (the default is 300 dpi).
     #[arg(long, default_value_t = 11811.0, value_name = "P")]
     px_per_metre: f64,
@@ -534,11 +542,24 @@ fn board(a: BoardArgs) -> Result<ExitCode, CliError> {
     if !(a.px_per_metre.is_finite() && a.px_per_metre > 0.0) {
         return Err(format!("--px-per-metre {}: a positive number", a.px_per_metre).into());
     }
+    // The listed ids, if any (u32: every dictionary has fewer than 2^32 markers).
+    let ids: Option<Vec<u32>> = match &a.ids {
+        None => None,
+        Some(text) => Some(
+            parse_ids(text)?
+                .into_iter()
+                .map(|id| u32::try_from(id).unwrap_or(u32::MAX))
+                .collect(),
+        ),
+    };
     // Everything is made (and checked) before anything is written.
     let rig = a
         .rig
         .as_ref()
-        .map(|_| board_rig_json(dict, &board))
+        .map(|_| match &ids {
+            Some(ids) => board_rig_json_with_ids(dict, &board, ids),
+            None => board_rig_json(dict, &board),
+        })
         .transpose()?;
     let (w_m, h_m) = board.extent();
     let (bytes, what) = match format {
@@ -549,7 +570,18 @@ fn board(a: BoardArgs) -> Result<ExitCode, CliError> {
                     board_size_at_scale(dict, &board, a.px_per_metre, a.margin_px, a.border_bits)?
                 }
             };
-            let img = board_image(dict, &board, width, height, a.margin_px, a.border_bits)?;
+            let img = match &ids {
+                Some(ids) => board_image_with_ids(
+                    dict,
+                    &board,
+                    ids,
+                    width,
+                    height,
+                    a.margin_px,
+                    a.border_bits,
+                )?,
+                None => board_image(dict, &board, width, height, a.margin_px, a.border_bits)?,
+            };
             // The scales OpenCV drew with (pixels per metre of board, margins excluded).
             let sx = f64::from(width - 2 * a.margin_px) / w_m;
             let sy = f64::from(height - 2 * a.margin_px) / h_m;
@@ -575,7 +607,10 @@ fn board(a: BoardArgs) -> Result<ExitCode, CliError> {
                 );
             }
             let margin = f64::from(a.margin_px) / a.px_per_metre;
-            let svg = board_svg(dict, &board, margin, a.border_bits, 1000.0)?;
+            let svg = match &ids {
+                Some(ids) => board_svg_with_ids(dict, &board, ids, margin, a.border_bits, 1000.0)?,
+                None => board_svg(dict, &board, margin, a.border_bits, 1000.0)?,
+            };
             let what = format!(
                 "{:.1}x{:.1} mm",
                 (w_m + 2.0 * margin) * 1000.0,
@@ -591,14 +626,20 @@ fn board(a: BoardArgs) -> Result<ExitCode, CliError> {
         write_atomic_bytes(path, json.as_bytes())
             .map_err(|e| CliError::Message(format!("{}: {e}", path.display())))?;
     }
+    let id_text = match &ids {
+        Some(ids) => describe_ids(ids),
+        None => format!(
+            "{} to {}",
+            board.first_id,
+            u64::from(board.first_id) + board.count() - 1
+        ),
+    };
     eprintln!(
-        "seamark: {}: {}x{} board of {} (ids {} to {}), {what}{}",
+        "seamark: {}: {}x{} board of {} (ids {id_text}), {what}{}",
         a.out.display(),
         board.markers_x,
         board.markers_y,
         dict.name(),
-        board.first_id,
-        u64::from(board.first_id) + board.count() - 1,
         a.rig
             .as_ref()
             .map(|p| format!("; rig in {}", p.display()))

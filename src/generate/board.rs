@@ -214,13 +214,19 @@ pub fn board_image_with_ids(
     border_bits: u32,
 ) -> Result<GrayImage, Error> {
     let rig = board.rig()?;
-    if ids.len() != rig.markers().len() {
+    check_ids(dict, board, ids)?;
+    draw_grid(dict, board, &rig, ids, width, height, margin, border_bits)
+}
+
+/// Listed ids for `board`: one per marker, each in `dict`.
+fn check_ids(dict: &Dictionary, board: &GridBoard, ids: &[u32]) -> Result<(), Error> {
+    if ids.len() as u64 != board.count() {
         return Err(Error::InvalidArgument(format!(
             "{} ids for a {}×{} board of {} markers",
             ids.len(),
             board.markers_x,
             board.markers_y,
-            rig.markers().len()
+            board.count()
         )));
     }
     if let Some(id) = ids.iter().find(|&&id| id as usize >= dict.len()) {
@@ -230,7 +236,23 @@ pub fn board_image_with_ids(
             dict.len().saturating_sub(1)
         )));
     }
-    draw_grid(dict, board, &rig, ids, width, height, margin, border_bits)
+    Ok(())
+}
+
+/// `a to b` for consecutive ids, else the list (shortened past 12).
+pub fn describe_ids(ids: &[u32]) -> String {
+    let consecutive = ids.windows(2).all(|w| w[1] == w[0].wrapping_add(1));
+    match (ids.first(), ids.last()) {
+        (Some(a), Some(b)) if consecutive => format!("{a} to {b}"),
+        _ if ids.len() <= 12 => {
+            let list: Vec<String> = ids.iter().map(u32::to_string).collect();
+            list.join(", ")
+        }
+        _ => {
+            let head: Vec<String> = ids[..10].iter().map(u32::to_string).collect();
+            format!("{}, … ({} in all)", head.join(", "), ids.len())
+        }
+    }
 }
 
 /// The drawing of [`board_image`]: `rig` is `board`'s layout and `ids[k]` the id drawn at its
@@ -380,7 +402,8 @@ pub fn board_size_at_scale(
     margin: u32,
     border_bits: u32,
 ) -> Result<(u32, u32), Error> {
-    let rig = board.rig_in(dict)?;
+    // The layout only: the ids are the drawing's to check.
+    let rig = board.rig()?;
     let (w, h) = board.extent();
     let px = |v: f64| -> Result<u32, Error> {
         let p = (v * px_per_unit).round() + 2.0 * f64::from(margin);
@@ -426,6 +449,23 @@ pub fn board_svg(
     unit_mm: f64,
 ) -> Result<String, Error> {
     let rig = board.rig_in(dict)?;
+    let ids: Vec<u32> = rig.markers().iter().map(|m| m.id).collect();
+    board_svg_with_ids(dict, board, &ids, margin, border_bits, unit_mm)
+}
+
+/// [`board_svg`] with the markers `ids` row by row from the top-left, in place of `first_id,
+/// first_id + 1, …` (as [`board_image_with_ids`]: one per marker, each in the dictionary,
+/// repeats allowed).
+pub fn board_svg_with_ids(
+    dict: &Dictionary,
+    board: &GridBoard,
+    ids: &[u32],
+    margin: f64,
+    border_bits: u32,
+    unit_mm: f64,
+) -> Result<String, Error> {
+    board.rig()?;
+    check_ids(dict, board, ids)?;
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(Error::InvalidArgument(format!(
             "margin {margin}: zero or a positive length"
@@ -447,20 +487,18 @@ pub fn board_svg(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
          <svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{page_w}mm\" height=\"{page_h}mm\" \
          viewBox=\"0 0 {page_w} {page_h}\" shape-rendering=\"crispEdges\">\n\
-         <title>{} grid board {}×{}, ids {} to {}, marker {} and separation {} (×{unit_mm} mm)\
+         <title>{} grid board {}×{}, ids {}, marker {} and separation {} (×{unit_mm} mm)\
          </title>\n<rect width=\"{page_w}\" height=\"{page_h}\" fill=\"#ffffff\"/>\n",
         dict.name(),
         board.markers_x,
         board.markers_y,
-        board.first_id,
-        u64::from(board.first_id) + board.count() - 1,
+        describe_ids(ids),
         board.marker_length,
         board.separation
     );
-    for m in rig.markers() {
-        let (t, tiny) = cells(dict, m.id as usize, border_bits)?;
+    for (k, &id) in (0u32..).zip(ids) {
+        let (t, tiny) = cells(dict, id as usize, border_bits)?;
         // The exact layout in f64 (the rig's corners are rounded to f32).
-        let k = m.id - board.first_id;
         let pitch = board.marker_length + board.separation;
         let x0 = (f64::from(k % board.markers_x) * pitch + margin) * unit_mm;
         let y0 = (f64::from(k / board.markers_x) * pitch + margin) * unit_mm;
@@ -470,7 +508,7 @@ pub fn board_svg(
             svg,
             "<g><title>id {}</title><rect x=\"{}\" y=\"{}\" width=\"{side}\" \
              height=\"{side}\" fill=\"#000000\"/><path fill=\"#ffffff\" d=\"",
-            m.id,
+            id,
             mm(x0),
             mm(y0),
             side = mm(board.marker_length * unit_mm)
@@ -502,6 +540,36 @@ pub fn board_rig_json(dict: &Dictionary, board: &GridBoard) -> Result<String, Er
     ))
 }
 
+/// [`board_rig_json`] of a board whose markers are `ids`, row by row from the top-left (the
+/// grid's `ids` list in place of `first_id`): one per marker, each in the dictionary, all
+/// distinct (a rig's ids must be, for a pose).
+pub fn board_rig_json_with_ids(
+    dict: &Dictionary,
+    board: &GridBoard,
+    ids: &[u32],
+) -> Result<String, Error> {
+    check_ids(dict, board, ids)?;
+    Rig::grid_with_ids(
+        board.markers_x,
+        board.markers_y,
+        board.marker_length,
+        board.separation,
+        ids,
+    )?;
+    let list: Vec<String> = ids.iter().map(u32::to_string).collect();
+    Ok(format!(
+        "{{\n  \"dictionary\": \"{}\",\n  \"grid\": {{\n    \"markers_x\": {},\n    \
+         \"markers_y\": {},\n    \"marker_length\": {:?},\n    \"separation\": {:?},\n    \
+         \"ids\": [{}]\n  }}\n}}\n",
+        dict.name(),
+        board.markers_x,
+        board.markers_y,
+        board.marker_length,
+        board.separation,
+        list.join(", ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -516,6 +584,66 @@ mod tests {
             separation: 0.01,
             first_id: 0,
         }
+    }
+
+    /// The listed-id forms give the numbered ones' output for the numbered ids, and the rig file
+    /// of listed ids reads back as their grid.
+    #[test]
+    fn listed_ids_match_the_numbered_board() {
+        let dict = PredefinedDictionary::Dict4x4_50.get();
+        let board = GridBoard {
+            markers_x: 3,
+            markers_y: 2,
+            marker_length: 0.1,
+            separation: 0.02,
+            first_id: 9,
+        };
+        let ids: Vec<u32> = (9..15).collect();
+        assert_eq!(
+            board_svg(dict, &board, 0.01, 1, 1000.0).unwrap(),
+            board_svg_with_ids(dict, &board, &ids, 0.01, 1, 1000.0).unwrap()
+        );
+        let listed = [40, 41, 42, 7, 3, 12];
+        let svg = board_svg_with_ids(dict, &board, &listed, 0.01, 1, 1000.0).unwrap();
+        assert!(svg.contains("ids 40, 41, 42, 7, 3, 12"), "{svg:.300}");
+        // Each marker where the numbered board has the marker of its place.
+        let numbered = board_svg(dict, &board, 0.01, 1, 1000.0).unwrap();
+        let rects = |t: &str| -> Vec<String> {
+            t.split("<rect x=")
+                .skip(1)
+                .map(|r| r[..24].to_string())
+                .collect()
+        };
+        assert_eq!(rects(&svg), rects(&numbered));
+        let json = board_rig_json_with_ids(dict, &board, &listed).unwrap();
+        let rig = crate::pose::parse_rig_file(&json, "rig.json").unwrap();
+        assert_eq!(
+            rig.markers(),
+            Rig::grid_with_ids(3, 2, 0.1, 0.02, &listed)
+                .unwrap()
+                .markers()
+        );
+        assert_eq!(rig.dictionary(), Some("DICT_4X4_50"));
+        for (bad, want) in [
+            (&[1u32, 2, 3][..], "3 ids for a 3×2 board of 6 markers"),
+            (
+                &[1, 2, 3, 4, 5, 50][..],
+                "marker id 50 is not in DICT_4X4_50",
+            ),
+            (&[1, 2, 3, 4, 5, 1][..], "id 1 appears twice"),
+        ] {
+            let e = board_rig_json_with_ids(dict, &board, bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{bad:?}: {e}");
+        }
+        assert!(board_svg_with_ids(dict, &board, &[1, 2, 3, 4, 5, 1], 0.0, 1, 1000.0).is_ok());
+        assert_eq!(describe_ids(&ids), "9 to 14");
+        let many: Vec<u32> = (0..20).rev().collect();
+        assert_eq!(
+            describe_ids(&many),
+            "19, 18, 17, 16, 15, 14, 13, 12, 11, 10, … (20 in all)"
+        );
     }
 
     #[test]

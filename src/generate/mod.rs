@@ -14,8 +14,8 @@ pub mod preview;
 pub mod sheet;
 
 pub use board::{
-    GridBoard, board_image, board_image_with_ids, board_rig_json, board_size_at_scale, board_svg,
-    min_board_height,
+    GridBoard, board_image, board_image_with_ids, board_rig_json, board_rig_json_with_ids,
+    board_size_at_scale, board_svg, board_svg_with_ids, describe_ids, min_board_height,
 };
 pub use draw::{Page, Shape, page_svg, pages_pdf};
 pub use enclosure::{BackPattern, Enclosure, EnclosureShape, EnclosureSpec, enclosure};

@@ -12,9 +12,10 @@
 //!   rounded to `f32` when the rig is built (a custom rig is `cv2.aruco.Board(objPoints, dict,
 //!   ids)` with `float32` object points).
 //! - [`Rig::grid`] is `cv::aruco::GridBoard(size, markerLength, markerSeparation, dict, ids)`:
-//!   marker `(x, y)` (row-major from the top-left, ids `first_id, first_id + 1, …`) has its
-//!   top-left corner at `(x·(L+S), y·(L+S), 0)` and the others at `+L` along x, then y, with
-//!   `float` arithmetic as in `GridBoard::Impl`; x to the right, y down, z into the board.
+//!   marker `(x, y)` (row-major from the top-left, ids `first_id, first_id + 1, …`, or those
+//!   listed: [`Rig::grid_with_ids`]) has its top-left corner at `(x·(L+S), y·(L+S), 0)` and the
+//!   others at `+L` along x, then y, with `float` arithmetic as in `GridBoard::Impl`; x to the
+//!   right, y down, z into the board.
 //! - [`rig_pose`] runs [`solve_pnp_iterative`] on all matched points (planar rigs: homography
 //!   initialisation; non-planar ones: DLT, which needs at least 6 points, i.e. 2 markers).
 //!
@@ -23,6 +24,8 @@
 //! {"markers": [{"id": 3, "corners": [[x, y, z], [x, y, z], [x, y, z], [x, y, z]]}, ...]}
 //! {"grid": {"markers_x": 5, "markers_y": 7, "marker_length": 0.04, "separation": 0.01,
 //!           "first_id": 0}}
+//! {"grid": {"markers_x": 2, "markers_y": 2, "marker_length": 0.04, "separation": 0.01,
+//!           "ids": [7, 3, 12, 40]}}
 //! ```
 //! Corners are in the rig's frame (metres, or any unit: the translation comes out in it), in
 //! OpenCV's corner order (top-left, top-right, bottom-right, bottom-left of the marker as
@@ -127,15 +130,39 @@ impl Rig {
         separation: f64,
         first_id: u32,
     ) -> Result<Rig, Error> {
-        if markers_x == 0 || markers_y == 0 {
-            return Err(Error::InvalidArgument(format!(
-                "a grid needs at least one marker in each direction, got {markers_x}×{markers_y}"
-            )));
-        }
-        let count = u64::from(markers_x) * u64::from(markers_y);
-        if count > 100_000 || u64::from(first_id) + count > u64::from(u32::MAX) {
+        let count = grid_count(markers_x, markers_y)?;
+        if u64::from(first_id) + count > u64::from(u32::MAX) {
             return Err(Error::InvalidArgument(format!(
                 "a grid of {markers_x}×{markers_y} markers from id {first_id} is too large"
+            )));
+        }
+        let ids: Vec<u32> = (first_id..).take(count as usize).collect();
+        Rig::grid_with_ids(markers_x, markers_y, marker_length, separation, &ids)
+    }
+
+    /// [`grid`](Self::grid) with the markers `ids`, row by row from the top-left (OpenCV's
+    /// `GridBoard(size, markerLength, markerSeparation, dict, ids)` for any ids): one per
+    /// marker, and distinct, as in any rig.
+    pub fn grid_with_ids(
+        markers_x: u32,
+        markers_y: u32,
+        marker_length: f64,
+        separation: f64,
+        ids: &[u32],
+    ) -> Result<Rig, Error> {
+        let count = grid_count(markers_x, markers_y)?;
+        if ids.len() as u64 != count {
+            return Err(Error::InvalidArgument(format!(
+                "a grid of {markers_x}×{markers_y} markers needs {count} ids, got {}",
+                ids.len()
+            )));
+        }
+        let mut sorted = ids.to_vec();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::InvalidArgument(format!(
+                "id {} appears twice in the grid (a rig's ids must be distinct)",
+                w[0]
             )));
         }
         if !(marker_length.is_finite() && marker_length > 0.0) {
@@ -151,10 +178,10 @@ impl Rig {
         // GridBoard::Impl works in float: the pitch, the origin and each corner are floats.
         let l = marker_length as f32;
         let pitch = l + separation as f32;
-        let mut markers = Vec::with_capacity(count as usize);
-        let mut id = first_id;
+        let mut markers = Vec::with_capacity(ids.len());
+        let mut ids = ids.iter();
         for y in 0..markers_y {
-            for x in 0..markers_x {
+            for (x, &id) in (0..markers_x).zip(ids.by_ref()) {
                 let x0 = x as f32 * pitch;
                 let y0 = y as f32 * pitch;
                 let c = [[x0, y0], [x0 + l, y0], [x0 + l, y0 + l], [x0, y0 + l]];
@@ -162,7 +189,6 @@ impl Rig {
                     id,
                     corners: c.map(|[a, b]| [f64::from(a), f64::from(b), 0.0]),
                 });
-                id += 1;
             }
         }
         Ok(Rig {
@@ -199,6 +225,22 @@ impl Rig {
         }
         points
     }
+}
+
+/// The number of markers of a grid, checked: at least one in each direction, at most 100 000.
+fn grid_count(markers_x: u32, markers_y: u32) -> Result<u64, Error> {
+    if markers_x == 0 || markers_y == 0 {
+        return Err(Error::InvalidArgument(format!(
+            "a grid needs at least one marker in each direction, got {markers_x}×{markers_y}"
+        )));
+    }
+    let count = u64::from(markers_x) * u64::from(markers_y);
+    if count > 100_000 {
+        return Err(Error::InvalidArgument(format!(
+            "a grid of {markers_x}×{markers_y} markers is too large (at most 100 000)"
+        )));
+    }
+    Ok(count)
 }
 
 /// The rig's pose from the detected markers (`(id, corners)` in detection order): `Ok(None)` when
@@ -347,12 +389,13 @@ fn parse_grid(ctx: &Ctx, node: &Node) -> Result<Rig, Error> {
     let entries = node
         .as_map()
         .ok_or_else(|| ctx.err("grid", format!("expected a mapping, found {}", node.kind())))?;
-    const FIELDS: [&str; 5] = [
+    const FIELDS: [&str; 6] = [
         "markers_x",
         "markers_y",
         "marker_length",
         "separation",
         "first_id",
+        "ids",
     ];
     for (k, _) in entries {
         if !FIELDS.contains(&k.as_str()) {
@@ -370,11 +413,32 @@ fn parse_grid(ctx: &Ctx, node: &Node) -> Result<Rig, Error> {
     let markers_y = filestorage::integer(ctx, "grid.markers_y", get("markers_y")?)?;
     let marker_length = filestorage::number(ctx, "grid.marker_length", get("marker_length")?)?;
     let separation = filestorage::number(ctx, "grid.separation", get("separation")?)?;
-    let first_id = match node.get("first_id") {
-        None => 0,
-        Some(n) => filestorage::integer(ctx, "grid.first_id", n)?,
+    let rig = match (node.get("first_id"), node.get("ids")) {
+        (Some(_), Some(_)) => {
+            return Err(ctx.err("grid.ids", "give either first_id or ids, not both"));
+        }
+        (None, Some(Node::Seq(items))) => {
+            let mut ids = Vec::with_capacity(items.len());
+            for (i, n) in items.iter().enumerate() {
+                ids.push(filestorage::integer(ctx, &format!("grid.ids[{i}]"), n)?);
+            }
+            Rig::grid_with_ids(markers_x, markers_y, marker_length, separation, &ids)
+        }
+        (None, Some(other)) => {
+            return Err(ctx.err(
+                "grid.ids",
+                format!("expected a list of ids, found {}", other.kind()),
+            ));
+        }
+        (first_id, None) => {
+            let first_id = match first_id {
+                None => 0,
+                Some(n) => filestorage::integer(ctx, "grid.first_id", n)?,
+            };
+            Rig::grid(markers_x, markers_y, marker_length, separation, first_id)
+        }
     };
-    Rig::grid(markers_x, markers_y, marker_length, separation, first_id).map_err(|e| match e {
+    rig.map_err(|e| match e {
         Error::InvalidArgument(m) => ctx.err("grid", m),
         other => other,
     })
@@ -435,6 +499,20 @@ mod tests {
         let flow =
             "markers:\n  - id: 1\n    corners: [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]\n";
         assert_eq!(parse_rig_file(flow, "r.yml").unwrap().markers().len(), 1);
+        // A grid of listed ids: the same corners as the numbered grid, the ids row by row.
+        let listed = r#"{"grid": {"markers_x": 3, "markers_y": 2, "marker_length": 0.1,
+            "separation": 0.02, "ids": [40, 41, 42, 7, 3, 12]}}"#;
+        let rig = parse_rig_file(listed, "rig.json").unwrap();
+        let numbered = Rig::grid(3, 2, 0.1, 0.02, 0).unwrap();
+        let ids: Vec<u32> = rig.markers().iter().map(|m| m.id).collect();
+        assert_eq!(ids, [40, 41, 42, 7, 3, 12]);
+        for (a, b) in rig.markers().iter().zip(numbered.markers()) {
+            assert_eq!(a.corners, b.corners);
+        }
+        assert_eq!(
+            rig,
+            Rig::grid_with_ids(3, 2, 0.1, 0.02, &[40, 41, 42, 7, 3, 12]).unwrap()
+        );
     }
 
     #[test]
@@ -472,6 +550,26 @@ mod tests {
                 r#"{"markers": [{"id": 1, "corners": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]},
                                {"id": 1, "corners": [[2, 0, 0], [3, 0, 0], [3, 1, 0], [2, 1, 0]]}]}"#,
                 "more than once",
+            ),
+            (
+                r#"{"grid": {"markers_x": 2, "markers_y": 1, "marker_length": 1, "separation": 0, "ids": [4]}}"#,
+                "needs 2 ids, got 1",
+            ),
+            (
+                r#"{"grid": {"markers_x": 2, "markers_y": 1, "marker_length": 1, "separation": 0, "ids": [4, 4]}}"#,
+                "id 4 appears twice",
+            ),
+            (
+                r#"{"grid": {"markers_x": 2, "markers_y": 1, "marker_length": 1, "separation": 0, "ids": [4, 5], "first_id": 4}}"#,
+                "either first_id or ids",
+            ),
+            (
+                r#"{"grid": {"markers_x": 2, "markers_y": 1, "marker_length": 1, "separation": 0, "ids": 4}}"#,
+                "expected a list of ids",
+            ),
+            (
+                r#"{"grid": {"markers_x": 2, "markers_y": 1, "marker_length": 1, "separation": 0, "ids": [4, -5]}}"#,
+                "grid.ids[1]",
             ),
             (r#"{"marker": []}"#, "unknown field"),
             (
