@@ -158,6 +158,43 @@ const BOARD: [&str; 12] = [
     "0.01",
 ];
 
+/// `seamark detect --camera CAM --rig RIG IMAGE`'s record, CAM a camera of focal length `f` px
+/// (principal point 39.5, 39.5: the centre of a 40-pixel margin's first pixel, so that a board
+/// image at `f` pixels per metre is seen from 1 m, its origin on the axis) and no distortion.
+fn detect_with_rig(
+    dir: &std::path::Path,
+    image: &std::path::Path,
+    rig: &std::path::Path,
+    (w, h): (u32, u32),
+    f: f64,
+) -> serde_json::Value {
+    let cam = dir.join("cam.yml");
+    std::fs::write(
+        &cam,
+        format!(
+            "%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\ncamera_matrix: !!opencv-matrix\n   \
+             rows: 3\n   cols: 3\n   dt: d\n   data: [ {f:?}, 0., 39.5, 0., {f:?}, 39.5, 0., 0., 1. ]\n\
+             distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   \
+             data: [ 0., 0., 0., 0., 0. ]\n"
+        ),
+    )
+    .unwrap();
+    let out = common::seamark_cli()
+        .args(["detect", "--dict", "4x4_50", "--camera"])
+        .arg(&cam)
+        .arg("--rig")
+        .arg(rig)
+        .arg(image)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// `generate board` writes the library's image (OpenCV's, by tests/generate_parity.rs) with its
 /// resolution recorded, and a rig file with which `detect --rig` finds the board where it is: a
 /// camera looking straight at the image from 1 m with f = 4000 px sees it as 4000 px per metre.
@@ -202,31 +239,7 @@ fn board_png_and_rig_give_the_boards_pose() {
         .expect("pHYs chunk");
     assert_eq!(&bytes[at + 4..at + 13], &[0, 0, 15, 160, 0, 0, 15, 160, 1]);
 
-    let cam = dir.join("cam.yml");
-    std::fs::write(
-        &cam,
-        format!(
-            "%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\ncamera_matrix: !!opencv-matrix\n   \
-             rows: 3\n   cols: 3\n   dt: d\n   data: [ 4000., 0., 39.5, 0., 4000., 39.5, 0., 0., 1. ]\n\
-             distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   \
-             data: [ 0., 0., 0., 0., 0. ]\n"
-        ),
-    )
-    .unwrap();
-    let out = common::seamark_cli()
-        .args(["detect", "--dict", "4x4_50", "--camera"])
-        .arg(&cam)
-        .arg("--rig")
-        .arg(&rig)
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let record: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let record = detect_with_rig(&dir, &png, &rig, (w, h), 4000.0);
     let used = record["rig"]["markers"].as_array().unwrap().len();
     assert_eq!(used, 35, "{record}");
     let tvec: [f64; 3] = serde_json::from_value(record["rig"]["tvec"].clone()).unwrap();
@@ -321,31 +334,7 @@ fn board_of_listed_ids_and_its_rig() {
     assert_eq!(titles, ["id 40", "id 41", "id 42", "id 7", "id 3", "id 12"]);
 
     // The camera straight at the image from 1 m with f = 2000 px sees it at 2000 px per metre.
-    let cam = dir.join("cam.yml");
-    std::fs::write(
-        &cam,
-        format!(
-            "%YAML:1.0\n---\nimage_width: {w}\nimage_height: {h}\ncamera_matrix: !!opencv-matrix\n   \
-             rows: 3\n   cols: 3\n   dt: d\n   data: [ 2000., 0., 39.5, 0., 2000., 39.5, 0., 0., 1. ]\n\
-             distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   \
-             data: [ 0., 0., 0., 0., 0. ]\n"
-        ),
-    )
-    .unwrap();
-    let out = common::seamark_cli()
-        .args(["detect", "--dict", "4x4_50", "--camera"])
-        .arg(&cam)
-        .arg("--rig")
-        .arg(&rig)
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let record: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let record = detect_with_rig(&dir, &png, &rig, (w, h), 2000.0);
     let mut used: Vec<u64> = record["rig"]["markers"]
         .as_array()
         .unwrap()

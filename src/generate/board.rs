@@ -527,17 +527,25 @@ pub fn board_svg_with_ids(
 /// The rig file of a board for `seamark detect --rig` (JSON; see [`crate::pose::parse_rig_file`]).
 pub fn board_rig_json(dict: &Dictionary, board: &GridBoard) -> Result<String, Error> {
     board.rig_in(dict)?;
-    Ok(format!(
+    Ok(rig_json(
+        dict,
+        board,
+        &format!("\"first_id\": {}", board.first_id),
+    ))
+}
+
+/// The rig file's text; `ids` is the grid's last field (`first_id` or the `ids` list).
+fn rig_json(dict: &Dictionary, board: &GridBoard, ids: &str) -> String {
+    format!(
         "{{\n  \"dictionary\": \"{}\",\n  \"grid\": {{\n    \"markers_x\": {},\n    \
          \"markers_y\": {},\n    \"marker_length\": {:?},\n    \"separation\": {:?},\n    \
-         \"first_id\": {}\n  }}\n}}\n",
+         {ids}\n  }}\n}}\n",
         dict.name(),
         board.markers_x,
         board.markers_y,
         board.marker_length,
         board.separation,
-        board.first_id
-    ))
+    )
 }
 
 /// [`board_rig_json`] of a board whose markers are `ids`, row by row from the top-left (the
@@ -557,16 +565,10 @@ pub fn board_rig_json_with_ids(
         ids,
     )?;
     let list: Vec<String> = ids.iter().map(u32::to_string).collect();
-    Ok(format!(
-        "{{\n  \"dictionary\": \"{}\",\n  \"grid\": {{\n    \"markers_x\": {},\n    \
-         \"markers_y\": {},\n    \"marker_length\": {:?},\n    \"separation\": {:?},\n    \
-         \"ids\": [{}]\n  }}\n}}\n",
-        dict.name(),
-        board.markers_x,
-        board.markers_y,
-        board.marker_length,
-        board.separation,
-        list.join(", ")
+    Ok(rig_json(
+        dict,
+        board,
+        &format!("\"ids\": [{}]", list.join(", ")),
     ))
 }
 
