@@ -28,12 +28,18 @@ fn corners(id: u32, k: u32) -> [[f32; 2]; 4] {
     [[x, 2.25], [x + 10.0, 2.25], [x + 10.0, 12.3], [x, 12.3]]
 }
 
+/// The least time the fake work takes: well above the microsecond `elapsed_ms` is rounded to,
+/// so a measured time is never 0 (a random delay alone could be 0 µs, as one CI run found).
+const FAKE_MIN_DELAY_US: u64 = 50;
+
 /// The fake work: random delay, ids from the file text or the frame's first bytes.
 fn fake(item: WorkItem, fixed_elapsed: bool) -> ItemResult {
     let key = item.path.bytes().fold(item.frame.unwrap_or(999), |h, b| {
         h.wrapping_mul(31).wrapping_add(b as u64)
     });
-    std::thread::sleep(Duration::from_micros(splitmix64(5, key) % 1500));
+    std::thread::sleep(Duration::from_micros(
+        FAKE_MIN_DELAY_US + splitmix64(5, key) % 1500,
+    ));
     let (w, h, ids, capture_time) = match &item.payload {
         Payload::Still(p) => {
             let bytes = fs::read(p).map_err(|e| format!("cannot read: {e}"))?;
@@ -710,7 +716,10 @@ fn good_inputs_exit_0_and_elapsed_is_measured() {
     assert_eq!(recs.len(), 4);
     for v in &recs {
         let ms = v["elapsed_ms"].as_f64().unwrap();
-        assert!(ms > 0.0 && ms < 10_000.0, "{ms}");
+        assert!(
+            ms >= FAKE_MIN_DELAY_US as f64 / 1000.0 && ms < 10_000.0,
+            "{ms}"
+        );
     }
 }
 
