@@ -70,6 +70,19 @@ const FILLED_HOLE: u8 = 4;
 const DX: [i32; 8] = [1, 1, 0, -1, -1, -1, 0, 1];
 const DY: [i32; 8] = [0, -1, -1, -1, 0, 1, 1, 1];
 
+/// The steps packed as `dx + dy·2³²` (wrapping), for a point packed as `x + y·2³²`: one add
+/// moves both coordinates. Exact while `x` stays in `0 .. 2³¹` (image columns): a step of
+/// `dx = −1` borrows from the upper half and gives the carry back, so `y` moves by `dy`.
+const DXY: [u64; 8] = {
+    let mut t = [0u64; 8];
+    let mut k = 0;
+    while k < 8 {
+        t[k] = ((DY[k] as i64) << 32).wrapping_add(DX[k] as i64) as u64;
+        k += 1;
+    }
+    t
+};
+
 /// The largest width or height OpenCV can represent after padding (`int` sizes).
 const MAX_SIDE: u32 = (i32::MAX - 2) as u32;
 
@@ -833,7 +846,8 @@ impl<'a> Tracer<'a> {
             return 1;
         }
 
-        let (mut x, mut y) = (x0, y0);
+        // x and y in one register (see `DXY`): one add per step, and no spill of `y`.
+        let mut xy = (y0 as u32 as u64) << 32 | x0 as u32 as u64;
         let mut i3 = i0;
         let mut n = 0usize;
         loop {
@@ -860,11 +874,10 @@ impl<'a> Tracer<'a> {
                 labels[i3] = VISITED;
             }
             if n < cap {
-                out.push(Point::new(x, y));
+                out.push(Point::new(xy as u32 as i32, (xy >> 32) as u32 as i32));
             }
             n += 1;
-            x += DX[d];
-            y += DY[d];
+            xy = xy.wrapping_add(DXY[d]);
             if i4 == i0 && i3 == i1 {
                 break;
             }
