@@ -1,5 +1,7 @@
 //! Reading 1920×1080 JPEGs as OpenCV's `imread` does (seamark::decode, both reads), one file
-//! per `cv2.imwrite` setting the oracle wrote at 1080p, plus the synthetic 1080p fixtures.
+//! per `cv2.imwrite` setting the oracle wrote at 1080p, plus the synthetic 1080p fixtures, and
+//! two 1080p 8-bit gray PNGs written by `cv2.imwrite` (Sub-filtered rows, read by
+//! `io::png_gray8`).
 //! `tools/bench/decode_vs_opencv.py` runs this and times OpenCV 4.14's `imread` on the same
 //! files in the same run. Each iteration reads the file (page-cached) and decodes it, as
 //! `imread(path)` does.
@@ -38,6 +40,14 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "uw_1080p_10_inv",
         "tests/fixtures/images/synthetic/uw_1080p_10_inv.jpg",
+    ),
+    (
+        "png_gray_air_1080p_10",
+        "tests/fixtures/images/synthetic/air_1080p_10.png",
+    ),
+    (
+        "png_gray_uw_1080p_10_inv",
+        "tests/fixtures/gray/uw_1080p_10_inv.png",
     ),
 ];
 

@@ -373,8 +373,15 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
         return GrayImage::from_raw(g.width as u32, g.height as u32, g.pixels)
             .ok_or_else(|| Error::Decode("JPEG: image too large".into()));
     }
-    if format == Format::Png && read == Read::Grayscale {
-        return crate::io::png_gray::decode(bytes);
+    if format == Format::Png {
+        // A plain 8-bit gray file (what OpenCV's imwrite makes of a gray frame) is the same
+        // image in both reads, read directly (`png_gray8`); anything else goes to the crate.
+        if let Some(g) = crate::io::png_gray8::decode(bytes) {
+            return Ok(g);
+        }
+        if read == Read::Grayscale {
+            return crate::io::png_gray::decode(bytes);
+        }
     }
     let f = match format {
         Format::Png => image::ImageFormat::Png,

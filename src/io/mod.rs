@@ -11,6 +11,7 @@ pub mod filestorage;
 pub mod jpeg;
 pub mod limits;
 pub mod png_gray;
+mod png_gray8;
 pub mod y4m;
 
 /// Which of OpenCV's two reads of an image file to reproduce (see [`decode`]).

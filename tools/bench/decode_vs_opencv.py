@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Times reading 1920x1080 JPEGs in seamark (criterion, benches/decode.rs: file read + decode, both
+"""Times reading 1920x1080 JPEGs and gray PNGs in seamark (criterion, benches/decode.rs: file read + decode, both
 reads) and in OpenCV 4.14 (cv2.imread with IMREAD_GRAYSCALE, and imread IMREAD_COLOR followed by
 cvtColor BGR2GRAY) on the same files, in one run, single-threaded, and prints a table with the ratio.
 
@@ -25,7 +25,7 @@ from benchlib import ROOT, cargo_bench, criterion, time_calls
 def bench_files():
     """(name, path) of benches/decode.rs's FILES table, so both sides read the same files."""
     src = open(os.path.join(ROOT, "benches", "decode.rs")).read()
-    return re.findall(r'\(\s*"([a-z0-9_]+)",\s*"([^"]+\.jpg)",?\s*\)', src)
+    return re.findall(r'\(\s*"([a-z0-9_]+)",\s*"([^"]+\.(?:jpg|png))",?\s*\)', src)
 
 
 def opencv_reads(path):
@@ -63,7 +63,7 @@ def main():
             cargo_bench("decode")
         our_runs.append({k: criterion("decode", f"{k[0]}_{k[1]}") for k in keys})
         cv_runs.append(time_opencv(files))
-    print(f"OpenCV {cv2.__version__} imread vs seamark::decode, 1920x1080 JPEGs, single thread; "
+    print(f"OpenCV {cv2.__version__} imread vs seamark::decode, 1920x1080 JPEGs and PNGs, single thread; "
           f"{len(our_runs)} seamark and {len(cv_runs)} OpenCV runs, alternating; lowest median and "
           f"best of each side; ratio = seamark / OpenCV (< 1: seamark faster)\n")
     print("| file | read | seamark median (ms) | OpenCV median (ms) | ratio | seamark best (ms) | OpenCV best (ms) | ratio |")
