@@ -97,10 +97,13 @@ fn main() {
         z.len(),
         reference.len()
     );
+    // An 8-bit gray file: one byte a pixel, a filter byte a row.
+    let w = u32::from_be_bytes(png_bytes[16..20].try_into().unwrap()) as usize;
+    let h = reference.len() / (w + 1);
+    let all_sub = (0..h).all(|r| reference[r * (w + 1)] == 1);
     let n = 40;
     // One way only, for counting with `perf stat` (cycles and instructions of that way alone).
     if let Some(mode) = std::env::args().nth(2) {
-        let (w, h) = (1920usize, reference.len() / 1921);
         for _ in 0..n {
             match mode.as_str() {
                 "png" => {
@@ -113,7 +116,9 @@ fn main() {
                 }
                 "inflate" | "scalar" | "sse2" => {
                     let mut out = vec![0u8; reference.len()];
-                    fdeflate::Decompressor::new().read(&z, &mut out, 0, true).unwrap();
+                    fdeflate::Decompressor::new()
+                        .read(&z, &mut out, 0, true)
+                        .unwrap();
                     match mode.as_str() {
                         "scalar" => unfilter_sub_scalar(&mut out, w, h),
                         "sse2" => unfilter_sub_sse2(&mut out, w, h),
@@ -157,7 +162,6 @@ fn main() {
             let out = zune_inflate::DeflateDecoder::new(&z).decode_zlib().unwrap();
             assert!(out == reference);
         });
-        let (w, h) = (1920usize, reference.len() / 1921);
         let mut expect = vec![0u8; w * h];
         {
             let mut r = png::Decoder::new(std::io::Cursor::new(&png_bytes))
@@ -165,27 +169,25 @@ fn main() {
                 .unwrap();
             r.next_frame(&mut expect).unwrap();
         }
-        let own_scalar_ms = time(n, || {
-            let mut out = vec![0u8; reference.len()];
-            let (_, written) = fdeflate::Decompressor::new()
-                .read(&z, &mut out, 0, true)
-                .unwrap();
-            assert!(written == reference.len());
-            unfilter_sub_scalar(&mut out, w, h);
-            out.truncate(w * h);
-            assert!(out == expect);
-        });
-        let own_sse2_ms = time(n, || {
-            let mut out = vec![0u8; reference.len()];
-            let (_, written) = fdeflate::Decompressor::new()
-                .read(&z, &mut out, 0, true)
-                .unwrap();
-            assert!(written == reference.len());
-            unfilter_sub_sse2(&mut out, w, h);
-            out.truncate(w * h);
-            assert!(out == expect);
-        });
-        println!("round {round}: fdeflate + own unfilter: scalar {own_scalar_ms:.2}, sse2 {own_sse2_ms:.2} ms");
+        // fdeflate into one buffer, then `unfilter` in place (rows all Sub).
+        let own = |unfilter: fn(&mut [u8], usize, usize)| {
+            time(n, || {
+                let mut out = vec![0u8; reference.len()];
+                let (_, written) = fdeflate::Decompressor::new()
+                    .read(&z, &mut out, 0, true)
+                    .unwrap();
+                assert!(written == reference.len());
+                unfilter(&mut out, w, h);
+                out.truncate(w * h);
+                assert!(out == expect);
+            })
+        };
+        if all_sub {
+            let (scalar_ms, sse2_ms) = (own(unfilter_sub_scalar), own(unfilter_sub_sse2));
+            println!("round {round}: fdeflate + own unfilter: scalar {scalar_ms:.2}, sse2 {sse2_ms:.2} ms");
+        } else {
+            println!("round {round}: not every row is Sub-filtered: no fdeflate + own unfilter");
+        }
         println!(
             "round {round}: png (whole decode) {png_ms:.2} ms | inflate only: fdeflate {fdeflate_ms:.2}, \
              zlib-rs {zlib_rs_ms:.2}, miniz_oxide {miniz_ms:.2}, zune-inflate {zune_ms:.2} ms"
