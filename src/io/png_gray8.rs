@@ -635,6 +635,42 @@ mod tests {
         );
     }
 
+    #[test]
+    fn damaged_streams_with_right_crcs_are_declined_or_read_as_the_crate_reads_them() {
+        // The CRCs recomputed after each damage, so only the stream and the rows can tell.
+        let (w, h) = (64u32, 24u32);
+        let good = encode(w, h, &picture(w, h, 5), FilterType::Adaptive);
+        let parts = chunks(&good);
+        let z = stream(&good);
+        let (mut taken, mut declined) = (0, 0);
+        // (Run once with 50 000 damages: all declined or equal to the crate.)
+        for seed in 0..400u64 {
+            let r = noise(seed, 8);
+            let mut damaged = z.clone();
+            for k in 0..1 + usize::from(r[0] % 3) {
+                let at = (usize::from(r[1 + 2 * k]) << 8 | usize::from(r[2 + 2 * k])) % z.len();
+                damaged[at] ^= r[7] | 1;
+            }
+            let bytes = assemble(&[
+                parts[0].clone(),
+                (*b"IDAT", damaged),
+                parts[parts.len() - 1].clone(),
+            ]);
+            match decode(&bytes) {
+                Some(img) => {
+                    assert_eq!(Some(img.into_raw()), crate_read(&bytes), "seed {seed}");
+                    taken += 1;
+                }
+                None => declined += 1,
+            }
+        }
+        // Both outcomes occur (damage inside literals keeps the size; elsewhere it breaks).
+        assert!(
+            taken > 0 && declined > 0,
+            "{taken} taken, {declined} declined"
+        );
+    }
+
     /// A zlib stream of `data` in stored (uncompressed) blocks, with its Adler-32.
     fn stored_zlib(data: &[u8]) -> Vec<u8> {
         let mut out = vec![0x78, 0x01];
