@@ -2,19 +2,23 @@
 //! `fdeflate` (the inflater the `png` crate uses) into the image's own buffer, the rows
 //! unfiltered in place.
 //!
-//! Why: on noisy 1080p frames the `png` crate's path spent about a third of the PNG time in its
-//! row unfiltering (OpenCV's `imwrite` gives every row the Sub filter, a serial prefix sum in
-//! the crate), a few per cent of a whole detection run (README, "Noisy frames"). Here Sub runs
-//! as a prefix sum over 16 bytes at a time (SSE2 on x86-64).
+//! Why: on the noisy 1080p bench frames the `png` crate's path spent about a fifth of the PNG
+//! time in its row unfiltering (libpng, under OpenCV's `imwrite`, chose the Sub filter for every
+//! row of those frames: a serial prefix sum in the crate), a few per cent of a whole detection
+//! run (README, "Noisy frames"). Here Sub runs as a prefix sum over 16 bytes at a time (SSE2 on
+//! x86-64); Average and Paeth (libpng's usual choice for smoother pictures), serial by nature,
+//! run two rows at a time, the second a byte behind the first.
 //!
 //! The reader takes only the files it is sure of and gives `None` for anything else, which the
 //! caller then hands to the `png` crate — so every error message, every unusual file and every
 //! colour type stay the crate's. Taken: colour type 0 (gray), bit depth 8, no interlace;
 //! chunks `IHDR`, `IDAT`… and `IEND` only, nothing after, every CRC right (the crate checks
 //! them too); one zlib stream giving exactly `(width + 1) · height` bytes and ending with the
-//! last `IDAT`; filter types 0–4. The Adler-32 of the stream is not checked, as the crate does
-//! not check it by default. Pixels: PNG 1.2 §6 (ISO/IEC 15948), filters None, Sub, Up, Average
-//! and Paeth for one byte per pixel; the tests compare every case with the crate's output.
+//! last `IDAT` (bytes after its end are declined, but for the few the inflater has already read
+//! ahead, which the crate ignores too); filter types 0–4. The Adler-32 of the stream is not
+//! checked, as the crate does not check it by default. Pixels: the PNG specification (ISO/IEC
+//! 15948, clause 9, "Filtering"), filters None, Sub, Up, Average and Paeth for one byte per
+//! pixel; the tests compare every case with the crate's output.
 
 use image::GrayImage;
 
@@ -235,7 +239,7 @@ fn unfilter_row_pair<const F1: u8, const F2: u8>(
     out2[w - 1] = raw2[w - 1].wrapping_add(predict::<F2>(a2, a1, c2));
 }
 
-/// The Paeth predictor (PNG §9.4): of left `a`, above `b` and upper left `c`, the one nearest
+/// The Paeth predictor (ISO/IEC 15948, 9.4): of left `a`, above `b` and upper left `c`, the one nearest
 /// to `p = a + b − c`, ties to `a`, then `b`.
 ///
 /// Computed as `hi` if `t ≤ lo`, `lo` if `t ≥ hi`, else `c`, with `lo, hi = min, max(a, b)` and
@@ -424,7 +428,7 @@ mod tests {
         }
     }
 
-    /// `pixels` filtered with `types[r]` for row `r` (PNG §9.2, one byte per pixel): the
+    /// `pixels` filtered with `types[r]` for row `r` (ISO/IEC 15948, 9.2, one byte per pixel): the
     /// encoder's side, written independently of the reader's.
     fn filter_rows(pixels: &[u8], w: usize, types: &[u8]) -> Vec<u8> {
         let mut out = Vec::new();
