@@ -1,6 +1,6 @@
 //! Reading 1920×1080 JPEGs as OpenCV's `imread` does (seamark::decode, both reads), one file
 //! per `cv2.imwrite` setting the oracle wrote at 1080p, plus the synthetic 1080p fixtures, and
-//! two 1080p 8-bit gray PNGs written by `cv2.imwrite` (Sub-filtered rows, read by
+//! two 1080p 8-bit gray PNGs written by `cv2.imwrite` (mostly Average and Paeth rows, read by
 //! `io::png_gray8`).
 //! `tools/bench/decode_vs_opencv.py` runs this and times OpenCV 4.14's `imread` on the same
 //! files in the same run. Each iteration reads the file (page-cached) and decodes it, as
