@@ -633,6 +633,10 @@ impl Rows {
     /// Output row `y` (the first `width` samples of the returned slice).
     #[inline(always)]
     fn row(&mut self, y: usize) -> &[u8] {
+        if self.method == Method::Full {
+            // Nothing to upsample: the plane's own row, not a copy of it.
+            return self.plane.row(y);
+        }
         upsample::row(&self.plane, self.method, y, &mut self.buf, &mut self.sums);
         &self.buf
     }
@@ -656,6 +660,28 @@ impl Decoded {
 
     fn gray(mut self, read: Read) -> Result<Gray, JpegError> {
         let (w, h) = self.size();
+        let luminance_only = matches!(
+            (self.info.color_space, read),
+            (ColorSpace::Gray, _) | (ColorSpace::YCbCr, Read::Grayscale)
+        );
+        if luminance_only && self.methods[0] == Method::Full {
+            // The luminance plane at full resolution is the output: its rows are moved into
+            // place instead of copied into another frame-sized buffer (which would be one more
+            // fresh allocation to fault in, and two copies of every row).
+            let plane = plane_of(&mut self.comps[0]);
+            if plane.width == w
+                && plane.height == h
+                && plane.stride >= w
+                && plane.data.len() >= plane.stride * h
+            {
+                return Ok(Gray {
+                    width: w,
+                    height: h,
+                    pixels: plane.into_rows(),
+                });
+            }
+            self.comps[0].plane = Some(plane);
+        }
         let mut pixels = vec![0u8; w * h];
         match (self.info.color_space, read) {
             (ColorSpace::Gray, _) | (ColorSpace::YCbCr, Read::Grayscale) => {

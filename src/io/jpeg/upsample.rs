@@ -26,8 +26,21 @@ pub(crate) struct Plane {
 }
 
 impl Plane {
+    /// The `width × height` samples, row after row: each row moved down to its place in the
+    /// same buffer (a row never moves up, so it is read before anything overwrites it).
+    pub(crate) fn into_rows(mut self) -> Vec<u8> {
+        let (w, s) = (self.width, self.stride);
+        if s != w {
+            for y in 1..self.height {
+                self.data.copy_within(y * s..y * s + w, y * w);
+            }
+        }
+        self.data.truncate(w * self.height);
+        self.data
+    }
+
     #[inline(always)]
-    fn row(&self, y: usize) -> &[u8] {
+    pub(crate) fn row(&self, y: usize) -> &[u8] {
         &self.data[y * self.stride..y * self.stride + self.width]
     }
 }
@@ -156,6 +169,31 @@ fn h2v2(sums: &[u16], out: &mut [u8]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `into_rows` gives the rows `row` reads, for planes padded to whole blocks (and not).
+    #[test]
+    fn into_rows_is_the_rows_in_order() {
+        for (width, height, stride, rows) in [
+            (1, 1, 8, 8),
+            (5, 3, 8, 8),
+            (16, 9, 16, 16),
+            (13, 17, 24, 24),
+        ] {
+            let data: Vec<u8> = (0..stride * rows).map(|i| (i * 37 % 251) as u8).collect();
+            let plane = Plane {
+                data,
+                stride,
+                width,
+                height,
+            };
+            let want: Vec<u8> = (0..height).flat_map(|y| plane.row(y).to_vec()).collect();
+            assert_eq!(
+                plane.into_rows(),
+                want,
+                "{width}x{height} in {stride}x{rows}"
+            );
+        }
+    }
 
     #[test]
     fn methods_follow_jinit_upsampler() {
