@@ -9,7 +9,7 @@ use crate::common;
 
 use seamark::PredefinedDictionary;
 use seamark::generate::marker_image;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Output;
 
 fn seamark(args: &[&str]) -> Output {
@@ -195,20 +195,21 @@ fn detect_with_rig(
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-/// `generate board` writes the library's image (OpenCV's, by tests/generate_parity.rs) with its
-/// resolution recorded, and a rig file with which `detect --rig` finds the board where it is: a
-/// camera looking straight at the image from 1 m with f = 4000 px sees it as 4000 px per metre.
-#[test]
-fn board_png_and_rig_give_the_boards_pose() {
-    use seamark::generate::{GridBoard, board_image, board_size_at_scale};
-    let dir = temp("generate-board");
-    let (png, rig) = (dir.join("board.png"), dir.join("rig.json"));
-    let mut args = BOARD.to_vec();
+/// Runs `generate board` with `geometry`, then `ids`, then a PNG at `px_per_metre` with a 40 px
+/// margin and its rig file, and checks that it succeeds and names `reported` on stderr.
+fn generate_board_png_and_rig(
+    geometry: &[&str],
+    ids: [&str; 2],
+    px_per_metre: &str,
+    png: &Path,
+    rig: &Path,
+    reported: &str,
+) {
+    let mut args = geometry.to_vec();
+    args.extend(ids);
     args.extend([
-        "--first-id",
-        "5",
         "--px-per-metre",
-        "4000",
+        px_per_metre,
         "--margin-px",
         "40",
         png.to_str().unwrap(),
@@ -218,7 +219,25 @@ fn board_png_and_rig_give_the_boards_pose() {
     let out = seamark(&args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("ids 5 to 39"), "{err}");
+    assert!(err.contains(reported), "{err}");
+}
+
+/// `generate board` writes the library's image (OpenCV's, by tests/generate_parity.rs) with its
+/// resolution recorded, and a rig file with which `detect --rig` finds the board where it is: a
+/// camera looking straight at the image from 1 m with f = 4000 px sees it as 4000 px per metre.
+#[test]
+fn board_png_and_rig_give_the_boards_pose() {
+    use seamark::generate::{GridBoard, board_image, board_size_at_scale};
+    let dir = temp("generate-board");
+    let (png, rig) = (dir.join("board.png"), dir.join("rig.json"));
+    generate_board_png_and_rig(
+        &BOARD,
+        ["--first-id", "5"],
+        "4000",
+        &png,
+        &rig,
+        "ids 5 to 39",
+    );
     let dict = PredefinedDictionary::Dict4x4_50.get();
     let board = GridBoard {
         markers_x: 5,
@@ -284,22 +303,14 @@ fn board_of_listed_ids_and_its_rig() {
         "0.02",
     ];
     let ids = [40u32, 41, 42, 7, 3, 12];
-    let mut args = geometry.to_vec();
-    args.extend([
-        "--ids",
-        "40-42,7,3,12",
-        "--px-per-metre",
+    generate_board_png_and_rig(
+        &geometry,
+        ["--ids", "40-42,7,3,12"],
         "2000",
-        "--margin-px",
-        "40",
-        png.to_str().unwrap(),
-        "--rig",
-        rig.to_str().unwrap(),
-    ]);
-    let out = seamark(&args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    assert!(err.contains("ids 40, 41, 42, 7, 3, 12"), "{err}");
+        &png,
+        &rig,
+        "ids 40, 41, 42, 7, 3, 12",
+    );
     let dict = PredefinedDictionary::Dict4x4_50.get();
     let board = GridBoard {
         markers_x: 3,

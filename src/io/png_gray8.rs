@@ -428,6 +428,24 @@ mod tests {
         }
     }
 
+    /// The Paeth predictor as the specification writes it (ISO/IEC 15948, 9.4): the nearest of
+    /// `a`, `b`, `c` to `a + b − c`, ties to `a`, then `b`.
+    fn spec_paeth(a: u8, b: u8, c: u8) -> u8 {
+        let p = i16::from(a) + i16::from(b) - i16::from(c);
+        let (pa, pb, pc) = (
+            (p - i16::from(a)).abs(),
+            (p - i16::from(b)).abs(),
+            (p - i16::from(c)).abs(),
+        );
+        if pa <= pb && pa <= pc {
+            a
+        } else if pb <= pc {
+            b
+        } else {
+            c
+        }
+    }
+
     /// `pixels` filtered with `types[r]` for row `r` (ISO/IEC 15948, 9.2, one byte per pixel): the
     /// encoder's side, written independently of the reader's.
     fn filter_rows(pixels: &[u8], w: usize, types: &[u8]) -> Vec<u8> {
@@ -443,21 +461,7 @@ mod tests {
                     1 => a,
                     2 => b,
                     3 => ((u16::from(a) + u16::from(b)) / 2) as u8,
-                    _ => {
-                        let p = i32::from(a) + i32::from(b) - i32::from(c);
-                        let (pa, pb, pc) = (
-                            (p - i32::from(a)).abs(),
-                            (p - i32::from(b)).abs(),
-                            (p - i32::from(c)).abs(),
-                        );
-                        if pa <= pb && pa <= pc {
-                            a
-                        } else if pb <= pc {
-                            b
-                        } else {
-                            c
-                        }
-                    }
+                    _ => spec_paeth(a, b, c),
                 };
                 out.push(row[i].wrapping_sub(predicted));
             }
@@ -513,20 +517,7 @@ mod tests {
         for a in 0..=255u8 {
             for b in 0..=255u8 {
                 for c in 0..=255u8 {
-                    let p = i16::from(a) + i16::from(b) - i16::from(c);
-                    let (pa, pb, pc) = (
-                        (p - i16::from(a)).abs(),
-                        (p - i16::from(b)).abs(),
-                        (p - i16::from(c)).abs(),
-                    );
-                    let spec = if pa <= pb && pa <= pc {
-                        a
-                    } else if pb <= pc {
-                        b
-                    } else {
-                        c
-                    };
-                    assert_eq!(paeth(a, b, c), spec, "{a} {b} {c}");
+                    assert_eq!(paeth(a, b, c), spec_paeth(a, b, c), "{a} {b} {c}");
                 }
             }
         }
