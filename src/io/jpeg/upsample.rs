@@ -36,6 +36,11 @@ impl Plane {
             }
         }
         self.data.truncate(w * self.height);
+        // Narrow images pad most of each row (a 1-pixel column keeps 1 byte of 8): do not hold
+        // the padding for the image's lifetime.
+        if self.data.capacity() > 2 * self.data.len() {
+            self.data.shrink_to_fit();
+        }
         self.data
     }
 
