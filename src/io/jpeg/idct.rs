@@ -149,6 +149,182 @@ pub(crate) fn idct_islow(coef: &[i16; 64], quant: &[u16; 64], out: &mut [u8], st
     }
 }
 
+/// [`idct_islow`] in AVX2 instructions, for a caller running in code compiled for x86-64-v3
+/// (`crate::simd::widest`; `avx2` proves the CPU has them). The same integer operations on the
+/// same 8-lane 32-bit vectors as the portable form, so the same bytes; what differs is the
+/// data movement the compiler could not find by itself: the two transposes as the 24-shuffle
+/// network of 32-bit unpacks, 64-bit unpacks and 128-bit lane swaps, and the output packed
+/// with saturation (`packssdw`, then `packuswb`, the limit to 0–255) into whole rows of eight
+/// bytes, where the portable form's code stored the 64 samples one byte at a time.
+/// `quant` is the table in natural order, widened to 32 bits by rows.
+///
+/// No closures and no `array::map` here: those are functions of their own, compiled without
+/// AVX2, into which the intrinsics' wrappers cannot be inlined (each would become a call).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn idct_islow_avx2(
+    avx2: pulp::core_arch::x86::Avx2,
+    coef: &[i16; 64],
+    quant: &[[i32; 8]; 8],
+    out: &mut [u8],
+    stride: usize,
+) {
+    use core::arch::x86_64::{__m128i, __m256i};
+    let rows16: [__m256i; 4] = pulp::cast(*coef);
+    let not_dc: __m256i = pulp::cast(NOT_DC);
+    let ac = avx2._mm256_or_si256(
+        avx2._mm256_or_si256(avx2._mm256_and_si256(rows16[0], not_dc), rows16[1]),
+        avx2._mm256_or_si256(rows16[2], rows16[3]),
+    );
+    if pulp::cast::<__m256i, [u64; 4]>(ac) == [0; 4] {
+        let dc = i32::from(coef[0]).wrapping_mul(quant[0][0]);
+        let v = limit(descale(dc.wrapping_shl(PASS1_BITS), PASS1_BITS + 3));
+        for line in out.chunks_mut(stride).take(8) {
+            line[..8].fill(v);
+        }
+        return;
+    }
+    let halves: [[i16; 8]; 8] = pulp::cast(*coef);
+    let mut x: [__m256i; 8] = pulp::cast([[0i32; 8]; 8]);
+    for k in 0..8 {
+        let row = avx2._mm256_cvtepi16_epi32(pulp::cast::<[i16; 8], __m128i>(halves[k]));
+        x[k] = avx2._mm256_mullo_epi32(row, pulp::cast(quant[k]));
+    }
+    let mut ws = kernel_avx2(avx2, x);
+    let round1: __m256i = pulp::cast([1i32 << (CONST_BITS - PASS1_BITS - 1); 8]);
+    for v in &mut ws {
+        *v = avx2._mm256_srai_epi32::<{ (CONST_BITS - PASS1_BITS) as i32 }>(
+            avx2._mm256_add_epi32(*v, round1),
+        );
+    }
+    let mut r = kernel_avx2(avx2, transpose_avx2(avx2, ws));
+    let round2: __m256i = pulp::cast([1i32 << (CONST_BITS + PASS1_BITS + 3 - 1); 8]);
+    let centre: __m256i = pulp::cast([128i32; 8]);
+    for v in &mut r {
+        let d = avx2._mm256_srai_epi32::<{ (CONST_BITS + PASS1_BITS + 3) as i32 }>(
+            avx2._mm256_add_epi32(*v, round2),
+        );
+        *v = avx2._mm256_add_epi32(d, centre);
+    }
+    // s[y] is output row y. Packing rows a, b gives per 128-bit lane four values of each (lane
+    // 0: columns 0–3, lane 1: 4–7), so after two packs dword j of a lane holds four samples of
+    // row j; one dword permutation puts them in row order.
+    let s = transpose_avx2(avx2, r);
+    let order: __m256i = pulp::cast([0i32, 4, 1, 5, 2, 6, 3, 7]);
+    let out = &mut out[..7 * stride + 8];
+    for half in 0..2 {
+        let ab = avx2._mm256_packs_epi32(s[4 * half], s[4 * half + 1]);
+        let cd = avx2._mm256_packs_epi32(s[4 * half + 2], s[4 * half + 3]);
+        let bytes = avx2._mm256_permutevar8x32_epi32(avx2._mm256_packus_epi16(ab, cd), order);
+        let lines: [[u8; 8]; 4] = pulp::cast(bytes);
+        for (j, line) in lines.iter().enumerate() {
+            let y = 4 * half + j;
+            out[y * stride..y * stride + 8].copy_from_slice(line);
+        }
+    }
+}
+
+/// Every coefficient but the DC term (the mask of the AC test, as 16 16-bit lanes).
+#[cfg(target_arch = "x86_64")]
+const NOT_DC: [i16; 16] = [
+    0, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1,
+];
+
+/// [`kernel`] on eight AVX2 vectors (lane = column or row).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn kernel_avx2(
+    avx2: pulp::core_arch::x86::Avx2,
+    v: [core::arch::x86_64::__m256i; 8],
+) -> [core::arch::x86_64::__m256i; 8] {
+    macro_rules! a {
+        ($x:expr, $y:expr) => {
+            avx2._mm256_add_epi32($x, $y)
+        };
+    }
+    macro_rules! s {
+        ($x:expr, $y:expr) => {
+            avx2._mm256_sub_epi32($x, $y)
+        };
+    }
+    macro_rules! m {
+        ($x:expr, $c:expr) => {
+            avx2._mm256_mullo_epi32($x, pulp::cast([$c; 8]))
+        };
+    }
+    let (z2, z3) = (v[2], v[6]);
+    let z1 = m!(a!(z2, z3), FIX_0_541196100);
+    let tmp2 = a!(z1, m!(z3, -FIX_1_847759065));
+    let tmp3 = a!(z1, m!(z2, FIX_0_765366865));
+    let tmp0 = avx2._mm256_slli_epi32::<{ CONST_BITS as i32 }>(a!(v[0], v[4]));
+    let tmp1 = avx2._mm256_slli_epi32::<{ CONST_BITS as i32 }>(s!(v[0], v[4]));
+    let (tmp10, tmp13) = (a!(tmp0, tmp3), s!(tmp0, tmp3));
+    let (tmp11, tmp12) = (a!(tmp1, tmp2), s!(tmp1, tmp2));
+    let (t0, t1, t2, t3) = (v[7], v[5], v[3], v[1]);
+    let (z1, z2, z3, z4) = (a!(t0, t3), a!(t1, t2), a!(t0, t2), a!(t1, t3));
+    let z5 = m!(a!(z3, z4), FIX_1_175875602);
+    let t0 = m!(t0, FIX_0_298631336);
+    let t1 = m!(t1, FIX_2_053119869);
+    let t2 = m!(t2, FIX_3_072711026);
+    let t3 = m!(t3, FIX_1_501321110);
+    let z1 = m!(z1, -FIX_0_899976223);
+    let z2 = m!(z2, -FIX_2_562915447);
+    let z3 = a!(m!(z3, -FIX_1_961570560), z5);
+    let z4 = a!(m!(z4, -FIX_0_390180644), z5);
+    let t0 = a!(t0, a!(z1, z3));
+    let t1 = a!(t1, a!(z2, z4));
+    let t2 = a!(t2, a!(z2, z3));
+    let t3 = a!(t3, a!(z1, z4));
+    [
+        a!(tmp10, t3),
+        a!(tmp11, t2),
+        a!(tmp12, t1),
+        a!(tmp13, t0),
+        s!(tmp13, t0),
+        s!(tmp12, t1),
+        s!(tmp11, t2),
+        s!(tmp10, t3),
+    ]
+}
+
+/// The 8×8 transpose of 32-bit lanes (`out[j]` lane `i` = `m[i]` lane `j`): pairs of rows
+/// interleaved by 32 bits, then by 64 bits, then the 128-bit halves exchanged.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn transpose_avx2(
+    avx2: pulp::core_arch::x86::Avx2,
+    m: [core::arch::x86_64::__m256i; 8],
+) -> [core::arch::x86_64::__m256i; 8] {
+    let t0 = avx2._mm256_unpacklo_epi32(m[0], m[1]);
+    let t1 = avx2._mm256_unpackhi_epi32(m[0], m[1]);
+    let t2 = avx2._mm256_unpacklo_epi32(m[2], m[3]);
+    let t3 = avx2._mm256_unpackhi_epi32(m[2], m[3]);
+    let t4 = avx2._mm256_unpacklo_epi32(m[4], m[5]);
+    let t5 = avx2._mm256_unpackhi_epi32(m[4], m[5]);
+    let t6 = avx2._mm256_unpacklo_epi32(m[6], m[7]);
+    let t7 = avx2._mm256_unpackhi_epi32(m[6], m[7]);
+    // u0 holds column 0 of rows 0–3 in its low half and column 4 in its high half; u1 columns
+    // 1 and 5, u2 2 and 6, u3 3 and 7; u4–u7 the same of rows 4–7.
+    let u0 = avx2._mm256_unpacklo_epi64(t0, t2);
+    let u1 = avx2._mm256_unpackhi_epi64(t0, t2);
+    let u2 = avx2._mm256_unpacklo_epi64(t1, t3);
+    let u3 = avx2._mm256_unpackhi_epi64(t1, t3);
+    let u4 = avx2._mm256_unpacklo_epi64(t4, t6);
+    let u5 = avx2._mm256_unpackhi_epi64(t4, t6);
+    let u6 = avx2._mm256_unpacklo_epi64(t5, t7);
+    let u7 = avx2._mm256_unpackhi_epi64(t5, t7);
+    [
+        avx2._mm256_permute2x128_si256::<0x20>(u0, u4),
+        avx2._mm256_permute2x128_si256::<0x20>(u1, u5),
+        avx2._mm256_permute2x128_si256::<0x20>(u2, u6),
+        avx2._mm256_permute2x128_si256::<0x20>(u3, u7),
+        avx2._mm256_permute2x128_si256::<0x31>(u0, u4),
+        avx2._mm256_permute2x128_si256::<0x31>(u1, u5),
+        avx2._mm256_permute2x128_si256::<0x31>(u2, u6),
+        avx2._mm256_permute2x128_si256::<0x31>(u3, u7),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,8 +387,10 @@ mod tests {
         out
     }
 
-    #[test]
-    fn matches_the_scalar_reference_on_pseudo_random_blocks() {
+    /// Pseudo-random blocks and tables (xorshift64): sparse blocks like real ones, then dense
+    /// ones, with dequantised magnitudes of valid data — up to 2048 in sparse blocks, 400 in
+    /// dense ones (where 64 of them add up).
+    fn pseudo_random_blocks(n: usize) -> Vec<([i16; 64], [u16; 64])> {
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
         let mut next = || {
             state ^= state << 13;
@@ -220,25 +398,91 @@ mod tests {
             state ^= state << 17;
             state
         };
-        for case in 0..20_000 {
-            let mut coef = [0i16; 64];
-            let mut quant = [1u16; 64];
-            // Sparse blocks like real ones, then dense ones; magnitudes of valid data.
-            let density = if case % 2 == 0 { 8 } else { 64 };
-            for k in 0..64 {
-                quant[k] = (next() % 60 + 1) as u16;
-                if (next() % 64) < density {
-                    // Dequantised magnitudes of real data: up to 2048 in sparse blocks, 400
-                    // in dense ones (where 64 of them add up).
-                    let cap = if density == 8 { 2048 } else { 400 };
-                    let limit = (cap / quant[k] as u64).max(1);
-                    coef[k] = ((next() % (2 * limit)) as i64 - limit as i64) as i16;
+        (0..n)
+            .map(|case| {
+                let mut coef = [0i16; 64];
+                let mut quant = [1u16; 64];
+                let density = if case % 2 == 0 { 8 } else { 64 };
+                for k in 0..64 {
+                    quant[k] = (next() % 60 + 1) as u16;
+                    if (next() % 64) < density {
+                        let cap = if density == 8 { 2048 } else { 400 };
+                        let limit = (cap / quant[k] as u64).max(1);
+                        coef[k] = ((next() % (2 * limit)) as i64 - limit as i64) as i16;
+                    }
                 }
-            }
+                (coef, quant)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn matches_the_scalar_reference_on_pseudo_random_blocks() {
+        for (case, (coef, quant)) in pseudo_random_blocks(20_000).iter().enumerate() {
             let mut out = [0u8; 64];
-            idct_islow(&coef, &quant, &mut out, 8);
-            let want = reference(&coef, &quant);
+            idct_islow(coef, quant, &mut out, 8);
+            let want = reference(coef, quant);
             assert_eq!(out, want, "case {case}: {coef:?}");
+        }
+    }
+
+    /// The AVX2 form, run as the decoder runs it (inside `simd::widest`), against the scalar
+    /// reference, writing into a wider plane (stride 24, the block at column 8): the 64 samples
+    /// land in their rows and nothing around them changes. On a CPU without AVX2 the decoder
+    /// runs the portable form, and so does this test.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_form_matches_the_scalar_reference_in_place() {
+        struct Blocks<'a>(&'a [([i16; 64], [u16; 64])]);
+        impl crate::simd::Kernel for Blocks<'_> {
+            type Output = Vec<[u8; 24 * 8]>;
+            #[inline(always)]
+            fn run(self, wide: bool) -> Self::Output {
+                let avx2 = pulp::core_arch::x86::Avx2::try_new().filter(|_| wide);
+                let mut planes = Vec::with_capacity(self.0.len());
+                for (coef, quant) in self.0 {
+                    let mut plane = [0xA5u8; 24 * 8];
+                    let out = &mut plane[8..];
+                    match avx2 {
+                        Some(avx2) => {
+                            let mut q = [[0i32; 8]; 8];
+                            for k in 0..64 {
+                                q[k / 8][k % 8] = i32::from(quant[k]);
+                            }
+                            idct_islow_avx2(avx2, coef, &q, out, 24);
+                        }
+                        None => idct_islow(coef, quant, out, 24),
+                    }
+                    planes.push(plane);
+                }
+                planes
+            }
+        }
+        let mut blocks = pseudo_random_blocks(20_000);
+        // DC-only blocks too (the shortcut), and one whose only AC term is the last.
+        for dc in -70..70 {
+            let mut coef = [0i16; 64];
+            coef[0] = dc;
+            blocks.push((coef, [16; 64]));
+        }
+        let mut last_only = [0i16; 64];
+        last_only[63] = 5;
+        blocks.push((last_only, [16; 64]));
+        let planes = crate::simd::widest(Blocks(&blocks));
+        for (case, ((coef, quant), plane)) in blocks.iter().zip(&planes).enumerate() {
+            let want = reference(coef, quant);
+            for y in 0..8 {
+                let line = &plane[y * 24..y * 24 + 24];
+                assert_eq!(
+                    &line[8..16],
+                    &want[y * 8..y * 8 + 8],
+                    "case {case}, row {y}"
+                );
+                assert!(
+                    line[..8].iter().chain(&line[16..]).all(|&b| b == 0xA5),
+                    "case {case}, row {y}: written outside the block"
+                );
+            }
         }
     }
 

@@ -585,6 +585,21 @@ impl crate::simd::Kernel for InverseDct<'_> {
     fn run(self, _wide: bool) {
         let stride = self.plane.stride;
         let bw = self.coef.blocks_w;
+        #[cfg(target_arch = "x86_64")]
+        if _wide && let Some(avx2) = pulp::core_arch::x86::Avx2::try_new() {
+            let quant: [[i32; 8]; 8] =
+                std::array::from_fn(|k| std::array::from_fn(|c| i32::from(self.quant[k * 8 + c])));
+            for by in self.rows {
+                let band = &mut self.plane.data[by * 8 * stride..(by + 1) * 8 * stride];
+                let at = (by - self.coef.first_row) * bw * 64;
+                let coefs = &self.coef.data[at..at + self.blocks_w * 64];
+                for (bx, coef) in coefs.chunks_exact(64).enumerate() {
+                    let coef: &[i16; 64] = coef.try_into().expect("64 coefficients");
+                    idct::idct_islow_avx2(avx2, coef, &quant, &mut band[bx * 8..], stride);
+                }
+            }
+            return;
+        }
         for by in self.rows {
             let band = &mut self.plane.data[by * 8 * stride..(by + 1) * 8 * stride];
             let at = (by - self.coef.first_row) * bw * 64;
