@@ -29,47 +29,104 @@ const FIX_2_053119869: i32 = 16819;
 const FIX_2_562915447: i32 = 20995;
 const FIX_3_072711026: i32 = 25172;
 
+/// The arithmetic [`kernel`] needs from its lanes: wrapping 32-bit adds, subtractions,
+/// multiplications by a constant and the shift by `CONST_BITS`, on one value (`i32`) or on
+/// eight at once (`Avx2Lanes`).
+trait Lanes: Copy {
+    fn add(self, other: Self) -> Self;
+    fn sub(self, other: Self) -> Self;
+    fn mul(self, c: i32) -> Self;
+    fn scale_up(self) -> Self;
+}
+
+impl Lanes for i32 {
+    #[inline(always)]
+    fn add(self, other: i32) -> i32 {
+        self.wrapping_add(other)
+    }
+    #[inline(always)]
+    fn sub(self, other: i32) -> i32 {
+        self.wrapping_sub(other)
+    }
+    #[inline(always)]
+    fn mul(self, c: i32) -> i32 {
+        self.wrapping_mul(c)
+    }
+    #[inline(always)]
+    fn scale_up(self) -> i32 {
+        self.wrapping_shl(CONST_BITS)
+    }
+}
+
+/// Eight 32-bit lanes in an AVX2 register, with the token that proves the CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2Lanes(pulp::core_arch::x86::Avx2, core::arch::x86_64::__m256i);
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for Avx2Lanes {
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        Avx2Lanes(self.0, self.0._mm256_add_epi32(self.1, other.1))
+    }
+    #[inline(always)]
+    fn sub(self, other: Self) -> Self {
+        Avx2Lanes(self.0, self.0._mm256_sub_epi32(self.1, other.1))
+    }
+    #[inline(always)]
+    fn mul(self, c: i32) -> Self {
+        Avx2Lanes(
+            self.0,
+            self.0._mm256_mullo_epi32(self.1, pulp::cast([c; 8])),
+        )
+    }
+    #[inline(always)]
+    fn scale_up(self) -> Self {
+        Avx2Lanes(
+            self.0,
+            self.0._mm256_slli_epi32::<{ CONST_BITS as i32 }>(self.1),
+        )
+    }
+}
+
 /// The 1-D kernel of `jpeg_idct_islow` on one column or row `v` (frequencies 0–7), before the
-/// final descaling: returns the eight outputs scaled by 2¹³.
+/// final descaling: returns the eight outputs scaled by 2¹³ (on each lane, for vectors).
 #[inline(always)]
-fn kernel(v: [i32; 8]) -> [i32; 8] {
-    let m = i32::wrapping_mul;
-    let a = i32::wrapping_add;
-    let s = i32::wrapping_sub;
+fn kernel<L: Lanes>(v: [L; 8]) -> [L; 8] {
     // Even part: the rotator is sqrt(2)·c(-6).
     let (z2, z3) = (v[2], v[6]);
-    let z1 = m(a(z2, z3), FIX_0_541196100);
-    let tmp2 = a(z1, m(z3, -FIX_1_847759065));
-    let tmp3 = a(z1, m(z2, FIX_0_765366865));
-    let tmp0 = a(v[0], v[4]).wrapping_shl(CONST_BITS);
-    let tmp1 = s(v[0], v[4]).wrapping_shl(CONST_BITS);
-    let (tmp10, tmp13) = (a(tmp0, tmp3), s(tmp0, tmp3));
-    let (tmp11, tmp12) = (a(tmp1, tmp2), s(tmp1, tmp2));
+    let z1 = z2.add(z3).mul(FIX_0_541196100);
+    let tmp2 = z1.add(z3.mul(-FIX_1_847759065));
+    let tmp3 = z1.add(z2.mul(FIX_0_765366865));
+    let tmp0 = v[0].add(v[4]).scale_up();
+    let tmp1 = v[0].sub(v[4]).scale_up();
+    let (tmp10, tmp13) = (tmp0.add(tmp3), tmp0.sub(tmp3));
+    let (tmp11, tmp12) = (tmp1.add(tmp2), tmp1.sub(tmp2));
     // Odd part (figure 8 of the paper; i0..i3 are y7, y5, y3, y1).
     let (t0, t1, t2, t3) = (v[7], v[5], v[3], v[1]);
-    let (z1, z2, z3, z4) = (a(t0, t3), a(t1, t2), a(t0, t2), a(t1, t3));
-    let z5 = m(a(z3, z4), FIX_1_175875602);
-    let t0 = m(t0, FIX_0_298631336);
-    let t1 = m(t1, FIX_2_053119869);
-    let t2 = m(t2, FIX_3_072711026);
-    let t3 = m(t3, FIX_1_501321110);
-    let z1 = m(z1, -FIX_0_899976223);
-    let z2 = m(z2, -FIX_2_562915447);
-    let z3 = a(m(z3, -FIX_1_961570560), z5);
-    let z4 = a(m(z4, -FIX_0_390180644), z5);
-    let t0 = a(t0, a(z1, z3));
-    let t1 = a(t1, a(z2, z4));
-    let t2 = a(t2, a(z2, z3));
-    let t3 = a(t3, a(z1, z4));
+    let (z1, z2, z3, z4) = (t0.add(t3), t1.add(t2), t0.add(t2), t1.add(t3));
+    let z5 = z3.add(z4).mul(FIX_1_175875602);
+    let t0 = t0.mul(FIX_0_298631336);
+    let t1 = t1.mul(FIX_2_053119869);
+    let t2 = t2.mul(FIX_3_072711026);
+    let t3 = t3.mul(FIX_1_501321110);
+    let z1 = z1.mul(-FIX_0_899976223);
+    let z2 = z2.mul(-FIX_2_562915447);
+    let z3 = z3.mul(-FIX_1_961570560).add(z5);
+    let z4 = z4.mul(-FIX_0_390180644).add(z5);
+    let t0 = t0.add(z1.add(z3));
+    let t1 = t1.add(z2.add(z4));
+    let t2 = t2.add(z2.add(z3));
+    let t3 = t3.add(z1.add(z4));
     [
-        a(tmp10, t3),
-        a(tmp11, t2),
-        a(tmp12, t1),
-        a(tmp13, t0),
-        s(tmp13, t0),
-        s(tmp12, t1),
-        s(tmp11, t2),
-        s(tmp10, t3),
+        tmp10.add(t3),
+        tmp11.add(t2),
+        tmp12.add(t1),
+        tmp13.add(t0),
+        tmp13.sub(t0),
+        tmp12.sub(t1),
+        tmp11.sub(t2),
+        tmp10.sub(t3),
     ]
 }
 
@@ -237,54 +294,11 @@ fn kernel_avx2(
     avx2: pulp::core_arch::x86::Avx2,
     v: [core::arch::x86_64::__m256i; 8],
 ) -> [core::arch::x86_64::__m256i; 8] {
-    macro_rules! a {
-        ($x:expr, $y:expr) => {
-            avx2._mm256_add_epi32($x, $y)
-        };
-    }
-    macro_rules! s {
-        ($x:expr, $y:expr) => {
-            avx2._mm256_sub_epi32($x, $y)
-        };
-    }
-    macro_rules! m {
-        ($x:expr, $c:expr) => {
-            avx2._mm256_mullo_epi32($x, pulp::cast([$c; 8]))
-        };
-    }
-    let (z2, z3) = (v[2], v[6]);
-    let z1 = m!(a!(z2, z3), FIX_0_541196100);
-    let tmp2 = a!(z1, m!(z3, -FIX_1_847759065));
-    let tmp3 = a!(z1, m!(z2, FIX_0_765366865));
-    let tmp0 = avx2._mm256_slli_epi32::<{ CONST_BITS as i32 }>(a!(v[0], v[4]));
-    let tmp1 = avx2._mm256_slli_epi32::<{ CONST_BITS as i32 }>(s!(v[0], v[4]));
-    let (tmp10, tmp13) = (a!(tmp0, tmp3), s!(tmp0, tmp3));
-    let (tmp11, tmp12) = (a!(tmp1, tmp2), s!(tmp1, tmp2));
-    let (t0, t1, t2, t3) = (v[7], v[5], v[3], v[1]);
-    let (z1, z2, z3, z4) = (a!(t0, t3), a!(t1, t2), a!(t0, t2), a!(t1, t3));
-    let z5 = m!(a!(z3, z4), FIX_1_175875602);
-    let t0 = m!(t0, FIX_0_298631336);
-    let t1 = m!(t1, FIX_2_053119869);
-    let t2 = m!(t2, FIX_3_072711026);
-    let t3 = m!(t3, FIX_1_501321110);
-    let z1 = m!(z1, -FIX_0_899976223);
-    let z2 = m!(z2, -FIX_2_562915447);
-    let z3 = a!(m!(z3, -FIX_1_961570560), z5);
-    let z4 = a!(m!(z4, -FIX_0_390180644), z5);
-    let t0 = a!(t0, a!(z1, z3));
-    let t1 = a!(t1, a!(z2, z4));
-    let t2 = a!(t2, a!(z2, z3));
-    let t3 = a!(t3, a!(z1, z4));
-    [
-        a!(tmp10, t3),
-        a!(tmp11, t2),
-        a!(tmp12, t1),
-        a!(tmp13, t0),
-        s!(tmp13, t0),
-        s!(tmp12, t1),
-        s!(tmp11, t2),
-        s!(tmp10, t3),
-    ]
+    let [v0, v1, v2, v3, v4, v5, v6, v7] = v;
+    let w = |x| Avx2Lanes(avx2, x);
+    let [o0, o1, o2, o3, o4, o5, o6, o7] =
+        kernel([w(v0), w(v1), w(v2), w(v3), w(v4), w(v5), w(v6), w(v7)]);
+    [o0.1, o1.1, o2.1, o3.1, o4.1, o5.1, o6.1, o7.1]
 }
 
 /// The 8×8 transpose of 32-bit lanes (`out[j]` lane `i` = `m[i]` lane `j`): pairs of rows

@@ -582,31 +582,35 @@ struct InverseDct<'a> {
 impl crate::simd::Kernel for InverseDct<'_> {
     type Output = ();
     #[inline(always)]
-    fn run(self, _wide: bool) {
+    fn run(self, wide: bool) {
         let stride = self.plane.stride;
         let bw = self.coef.blocks_w;
+        // The AVX2 form (with the table widened to 32 bits) where this copy is compiled for
+        // it; the test per block is always predicted.
         #[cfg(target_arch = "x86_64")]
-        if _wide && let Some(avx2) = pulp::core_arch::x86::Avx2::try_new() {
-            let quant: [[i32; 8]; 8] =
-                std::array::from_fn(|k| std::array::from_fn(|c| i32::from(self.quant[k * 8 + c])));
-            for by in self.rows {
-                let band = &mut self.plane.data[by * 8 * stride..(by + 1) * 8 * stride];
-                let at = (by - self.coef.first_row) * bw * 64;
-                let coefs = &self.coef.data[at..at + self.blocks_w * 64];
-                for (bx, coef) in coefs.chunks_exact(64).enumerate() {
-                    let coef: &[i16; 64] = coef.try_into().expect("64 coefficients");
-                    idct::idct_islow_avx2(avx2, coef, &quant, &mut band[bx * 8..], stride);
-                }
-            }
-            return;
-        }
+        let avx2 = pulp::core_arch::x86::Avx2::try_new()
+            .filter(|_| wide)
+            .map(|avx2| {
+                let q: [[i32; 8]; 8] = std::array::from_fn(|k| {
+                    std::array::from_fn(|c| i32::from(self.quant[k * 8 + c]))
+                });
+                (avx2, q)
+            });
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = wide;
         for by in self.rows {
             let band = &mut self.plane.data[by * 8 * stride..(by + 1) * 8 * stride];
             let at = (by - self.coef.first_row) * bw * 64;
             let coefs = &self.coef.data[at..at + self.blocks_w * 64];
             for (bx, coef) in coefs.chunks_exact(64).enumerate() {
                 let coef: &[i16; 64] = coef.try_into().expect("64 coefficients");
-                idct::idct_islow(coef, self.quant, &mut band[bx * 8..], stride);
+                let out = &mut band[bx * 8..];
+                #[cfg(target_arch = "x86_64")]
+                if let Some((avx2, quant32)) = &avx2 {
+                    idct::idct_islow_avx2(*avx2, coef, quant32, out, stride);
+                    continue;
+                }
+                idct::idct_islow(coef, self.quant, out, stride);
             }
         }
     }
