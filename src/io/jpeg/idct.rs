@@ -10,7 +10,9 @@
 //! code (which OpenCV's x86-64 and ARM builds run) saturates: the two agree for every output of
 //! valid data (|x| < 512); here the result saturates, as the SIMD code does.
 //!
-//! The arithmetic is jidctint.c's; the two passes run on eight columns (rows) at once.
+//! The arithmetic is jidctint.c's; the two passes run on eight columns (rows) at once, written
+//! once ([`kernel`], generic over its lanes) and run portably ([`idct_islow`]) or in AVX2
+//! instructions ([`idct_islow_avx2`], x86-64 with AVX2: explicit transposes and packs).
 
 const CONST_BITS: u32 = 13;
 const PASS1_BITS: u32 = 2;
