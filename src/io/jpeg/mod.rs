@@ -391,6 +391,10 @@ impl<'a> Decoder<'a> {
                 let max_v = f.components.iter().map(|c| c.v).max().unwrap_or(1);
                 (ceil_div(f.height, 8 * max_v) * c.v).max(state.blocks_h)
             };
+            if !state.needed && self.skip_unneeded {
+                // Never stored into (decode_scan consumes its bits only): no memory for it.
+                continue;
+            }
             state.coefs.data = vec![0; state.coefs.blocks_w * rows * 64];
             if f.process == Process::Progressive {
                 state.coefs.last = vec![0; state.coefs.blocks_w * rows];
@@ -855,6 +859,24 @@ mod tests {
                 decode_luma_every_scan(&data).expect(name),
                 "{name}"
             );
+        }
+    }
+
+    /// A luminance-only read keeps no coefficients of the chroma it skips (a progressive
+    /// 1080p file's would be 2 MB more to allocate, and to fault in, for every read), and the
+    /// full read keeps every component's.
+    #[test]
+    fn the_luminance_read_allocates_no_chroma_coefficients() {
+        for name in SEEDS {
+            let data = fixture(name);
+            let luma = Decoder::new(&data, Want::Luma).run().expect(name);
+            assert!(luma.comps.len() == 3, "{name}: a colour file");
+            assert!(!luma.comps[0].coefs.data.is_empty(), "{name}");
+            for c in &luma.comps[1..] {
+                assert!(c.coefs.data.is_empty() && c.coefs.last.is_empty(), "{name}");
+            }
+            let all = Decoder::new(&data, Want::All).run().expect(name);
+            assert!(all.comps.iter().all(|c| !c.coefs.data.is_empty()), "{name}");
         }
     }
 
