@@ -20,7 +20,12 @@ use crate::refine::{self, SubpixParams};
 use crate::underwater::{self, UnderwaterParams, View, ViewMarker};
 use crate::{Dictionary, Error};
 use image::GrayImage;
+use std::sync::atomic::AtomicU64;
 use std::sync::{Mutex, PoisonError};
+
+/// Names the image of each candidate search (see `AdaptiveScratch::name_source`): one number
+/// per call, never reused, so that a name can never stand for other pixels.
+static NEXT_SOURCE_ID: AtomicU64 = AtomicU64::new(0);
 
 /// Maps `f` over `items`, in parallel with the `parallel` feature; results keep input order.
 /// With one item, or one thread in the pool, it runs on the calling thread (handing work to a
@@ -529,6 +534,7 @@ impl Detector {
             None => (preprocess::GrayView::of(grey), (0, 0)),
         };
         let (sw, sh) = (search.width() as u32, search.height() as u32);
+        let source_id = NEXT_SOURCE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let per_scale = par_map(scales, |win| -> Result<Vec<Candidate>, Error> {
             // _threshold: an even window is made odd.
             let win = if win % 2 == 0 { win + 1 } else { win };
@@ -541,6 +547,8 @@ impl Detector {
                 // The thresholded image goes straight into the contour finder's label buffer.
                 let labels = s.finder.padded_buffer(sw, sh)?;
                 let stride = sw as usize + 2;
+                // Every scale thresholds the same `search` pixels: its row classes are shared.
+                s.adaptive.name_source(source_id);
                 preprocess::adaptive_threshold_into(
                     search,
                     &params,

@@ -265,6 +265,59 @@ mod tests {
         }
     }
 
+    /// Row classes shared between calls on one named source (the detector's three window
+    /// sizes) change no byte: images of constant rectangles and noise, alternated, named and
+    /// unnamed, each call against the general path. And the sharing is real: an image named as
+    /// the one before it is thresholded with that image's classes.
+    #[test]
+    fn named_sources_share_row_classes_and_change_no_byte() {
+        let (w, h) = (150u32, 60u32);
+        let images: Vec<GrayImage> = (0..6).map(|k| image(900 + k, w, h)).collect();
+        let mut scratch = AdaptiveScratch::default();
+        let threshold =
+            |g: &GrayImage, b: u32, name: Option<u64>, scratch: &mut AdaptiveScratch| {
+                let p = AdaptiveThresholdParams {
+                    block_size: b,
+                    c: 7.0,
+                    inverse: true,
+                };
+                if let Some(id) = name {
+                    scratch.name_source(id);
+                }
+                let mut out = vec![0u8; (w * h) as usize];
+                adaptive_threshold_into(GrayView::of(g), &p, &mut out, w as usize, scratch)
+                    .unwrap();
+                out
+            };
+        let dense = |g: &GrayImage, b: usize| adaptive_dense(g, b, b, 7, true).into_raw();
+        let mut calls = 0;
+        for round in 0..3u64 {
+            for (k, g) in images.iter().enumerate() {
+                for (j, b) in [3u32, 13, 23].into_iter().enumerate() {
+                    // Named in most calls; unnamed sometimes (classified afresh).
+                    let name = (!(k + j + round as usize).is_multiple_of(4)).then_some(k as u64);
+                    let got = threshold(g, b, name, &mut scratch);
+                    assert!(
+                        got == dense(g, b as usize),
+                        "image {k} block {b} name {name:?}"
+                    );
+                    calls += 1;
+                }
+            }
+        }
+        assert_eq!(calls, 54);
+        // A constant image's classes used for a noisy one: every window reads as constant.
+        let flat = GrayImage::from_pixel(w, h, image::Luma([100]));
+        let noisy = GrayImage::from_fn(w, h, |x, y| {
+            image::Luma([((x * 37 + y * 91 + x * y) % 251) as u8])
+        });
+        threshold(&flat, 3, Some(77), &mut scratch);
+        let misnamed = threshold(&noisy, 13, Some(77), &mut scratch);
+        assert!(misnamed != dense(&noisy, 13), "the classes were not shared");
+        let renamed = threshold(&noisy, 13, Some(78), &mut scratch);
+        assert!(renamed == dense(&noisy, 13));
+    }
+
     /// Writing with a row stride (into a padded buffer) gives the same rows and leaves the
     /// padding alone; an output too short is an error.
     #[test]

@@ -21,11 +21,12 @@
 //!   division and comparison. Windows are tested per 16-pixel chunk: a source row's chunks are
 //!   classified (one value or mixed); an output chunk is constant when the chunks its windows
 //!   reach horizontally have one common value in every row of the window (a vertical run length
-//!   of equal classifications). Column sums of a chunk are not updated when the rows entering and
-//!   leaving the window hold the same constant there. Rows are classified lazily: every `kh`-th
-//!   row is probed first, and an output row whose window contains a probed row without any
-//!   constant chunk is computed densely without classifying anything else, so busy images pay
-//!   almost nothing for the test.
+//!   of equal classifications). The column sums are still updated over the whole row (one
+//!   vectorised pass). Rows are classified lazily: the middle row of each tile's windows is
+//!   probed first, and output rows whose windows contain a probed row without any constant
+//!   chunk are computed densely without classifying anything else, so busy images pay almost
+//!   nothing for the test. The classes depend on the source only: calls on one source named by
+//!   the caller (`AdaptiveScratch::name_source`; the detector's window sizes) share them.
 
 use super::GrayView;
 use super::blur::{Scale, scale_for_area};
@@ -238,14 +239,24 @@ struct Classes<'a> {
 }
 
 impl<'a> Classes<'a> {
-    fn new(w: usize, h: usize, codes: &'a mut Vec<u16>, state: &'a mut Vec<u8>) -> Self {
+    /// Classes of a `w × h` source; with `keep`, the rows already classified (for this same
+    /// source, by an earlier call) stay so.
+    fn new(
+        w: usize,
+        h: usize,
+        codes: &'a mut Vec<u16>,
+        state: &'a mut Vec<u8>,
+        keep: bool,
+    ) -> Self {
         let nch = w.div_ceil(CHUNK);
         // Codes are written before they are read (state 0 = not classified).
         if codes.len() < h * nch {
             codes.resize(h * nch, MIXED);
         }
-        state.clear();
-        state.resize(h, 0);
+        if !keep || state.len() != h {
+            state.clear();
+            state.resize(h, 0);
+        }
         Classes {
             nch,
             codes: &mut codes[..h * nch],
@@ -295,6 +306,21 @@ pub struct AdaptiveScratch {
     prefix: Vec<u32>,
     chunks: [Vec<u16>; 3],
     segments: Vec<(usize, usize, Option<u8>)>,
+    /// The source named for the next call ([`name_source`](Self::name_source)).
+    source: Option<u64>,
+    /// The named source (and its size) whose rows `codes` and `state` classify.
+    classes_of: Option<(u64, usize, usize)>,
+}
+
+impl AdaptiveScratch {
+    /// Names the next call's source image: `id` must name the same pixels wherever it is
+    /// named. When the call before classified the same named source, its row classes (which
+    /// depend on the source only, not on the window) are used again: the three window sizes of
+    /// one detection classify each row once instead of three times. The name holds for one
+    /// call.
+    pub(crate) fn name_source(&mut self, id: u64) {
+        self.source = Some(id);
+    }
 }
 
 /// Whether [`adaptive_threshold_fast`] handles a `w × h` image with a `kw × kh` window.
@@ -355,6 +381,8 @@ impl crate::simd::Kernel for FastThreshold<'_, '_> {
             scratch,
         } = self;
         let (w, h) = (src.width(), src.height());
+        // The name holds for this call only, whatever it does.
+        let source = scratch.source.take().map(|id| (id, w, h));
         if !is_supported(w, h, kw, kh) || stride < w || out.len() < (h - 1) * stride + w {
             return false;
         }
@@ -378,7 +406,9 @@ impl crate::simd::Kernel for FastThreshold<'_, '_> {
         let constant: [u8; 256] =
             std::array::from_fn(|v| decide(v as u8, rule.mean((area * v) as u32, 0), idelta, flip));
 
-        let mut classes = Classes::new(w, h, &mut scratch.codes, &mut scratch.state);
+        let keep = source.is_some() && scratch.classes_of == source;
+        scratch.classes_of = source;
+        let mut classes = Classes::new(w, h, &mut scratch.codes, &mut scratch.state, keep);
         let nch = classes.nch;
         // Chunks a window reaches on each side.
         let kc = rx.div_ceil(CHUNK);
