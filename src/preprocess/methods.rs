@@ -138,7 +138,7 @@ pub fn inverse_threshold_blur(image: &GrayImage, t: u8) -> GrayImage {
     sweep_step(image, t, &BlurParams::default())
 }
 
-/// [`inverse_threshold_blur`] into `out` (cleared first, `width × height` bytes after), to reuse
+/// [`inverse_threshold_blur`] into `out` (`width × height` bytes after, whatever it held), to reuse
 /// its allocation.
 pub(crate) fn inverse_threshold_blur_into(image: &GrayImage, t: u8, out: &mut Vec<u8>) {
     if !inverse_threshold_blur3(image, t, out) {
@@ -191,11 +191,10 @@ impl ExactSizeIterator for IterativeThreshold<'_> {}
 /// `blur(threshold(src, t, 255, THRESH_BINARY_INV), 3×3)` in one pass. The thresholded image is
 /// 0/255, so every 3×3 window sum is `255·k` with `k` the number of pixels `≤ t` in the window
 /// (`BORDER_REFLECT_101`); counting in bytes and then applying the box filter's own division to
-/// `255·k` gives exactly the bytes of the two-step computation. The bytes go to `out` (cleared
-/// first); `false` if the 3×3 division has no 16-bit form (it has; checked by the unit test
+/// `255·k` gives exactly the bytes of the two-step computation. The bytes go to `out` (resized
+/// to `width × height`, every byte written: a buffer of that size is not zeroed first); `false` if the 3×3 division has no 16-bit form (it has; checked by the unit test
 /// below).
 fn inverse_threshold_blur3(src: &GrayImage, t: u8, out: &mut Vec<u8>) -> bool {
-    out.clear();
     let Some(form) = count_to_pixel() else {
         return false;
     };
@@ -224,6 +223,7 @@ fn sweep_step_3x3(src: &GrayImage, t: u8, out: &mut Vec<u8>, (a, b, shift): (u16
     use super::{Border, border_interpolate};
     let (w, h) = (src.width() as usize, src.height() as usize);
     if w == 0 || h == 0 {
+        out.clear();
         return;
     }
     let px = src.as_raw();
@@ -241,8 +241,10 @@ fn sweep_step_3x3(src: &GrayImage, t: u8, out: &mut Vec<u8>, (a, b, shift): (u16
     let mut rows = [r0, r1, r2];
     row_counts(src_row(row_of(-1)), t, (xl, xr), &mut mask, rows[0]);
     row_counts(src_row(row_of(0)), t, (xl, xr), &mut mask, rows[1]);
-    out.reserve(w * h);
-    for y in 0..h {
+    // Every byte is written below: a buffer of the right size from the sweep's previous
+    // threshold is not zeroed again (2 MB a threshold at 1080p).
+    out.resize(w * h, 0);
+    for (y, line) in out.chunks_exact_mut(w).enumerate() {
         row_counts(
             src_row(row_of(y as i64 + 1)),
             t,
@@ -252,9 +254,7 @@ fn sweep_step_3x3(src: &GrayImage, t: u8, out: &mut Vec<u8>, (a, b, shift): (u16
         );
         {
             let (r0, r1, r2) = (&rows[0][..w], &rows[1][..w], &rows[2][..w]);
-            let start = out.len();
-            out.resize(start + w, 0);
-            for (((o, &c0), &c1), &c2) in out[start..].iter_mut().zip(r0).zip(r1).zip(r2) {
+            for (((o, &c0), &c1), &c2) in line.iter_mut().zip(r0).zip(r1).zip(r2) {
                 let k = u16::from(c0 + c1 + c2);
                 *o = (k.wrapping_mul(a).wrapping_add(b) >> shift) as u8;
             }
@@ -352,6 +352,13 @@ mod tests {
                 let mut into = vec![9; 5];
                 inverse_threshold_blur_into(&g, t, &mut into);
                 assert_eq!(into, fused, "{w}x{h} t={t}");
+                // A buffer of the same size, or longer, from an earlier threshold: every byte
+                // is overwritten (the sweep reuses its buffer without zeroing it).
+                for extra in [0, 7] {
+                    let mut reused = vec![0xAB; (w * h) as usize + extra];
+                    inverse_threshold_blur_into(&g, t, &mut reused);
+                    assert_eq!(reused, fused, "reused {w}x{h} t={t} +{extra}");
+                }
             }
         }
     }
