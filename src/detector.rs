@@ -23,7 +23,7 @@ use image::GrayImage;
 use std::sync::atomic::AtomicU64;
 use std::sync::{Mutex, PoisonError};
 
-/// Names the image of each candidate search (see `AdaptiveScratch::name_source`): one number
+/// Names the image of each candidate search (the adaptive threshold's `source`): one number
 /// per call, never reused, so that a name can never stand for other pixels.
 static NEXT_SOURCE_ID: AtomicU64 = AtomicU64::new(0);
 
@@ -547,14 +547,14 @@ impl Detector {
                 // The thresholded image goes straight into the contour finder's label buffer.
                 let labels = s.finder.padded_buffer(sw, sh)?;
                 let stride = sw as usize + 2;
-                // Every scale thresholds the same `search` pixels: its row classes are shared.
-                s.adaptive.name_source(source_id);
                 preprocess::adaptive_threshold_into(
                     search,
                     &params,
                     &mut labels[stride + 1..],
                     stride,
                     &mut s.adaptive,
+                    // Every scale thresholds the same `search` pixels: they share its row classes.
+                    Some(source_id),
                 )?;
                 // Each kept contour is tested as soon as it is traced (no stored contour list:
                 // less memory, and its points are still in cache); tracing order is the

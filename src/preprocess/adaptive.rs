@@ -49,12 +49,15 @@ pub fn adaptive_threshold(
         &mut out,
         w,
         &mut AdaptiveScratch::default(),
+        None,
     )?;
     Ok(super::image_from_vec(image.width(), image.height(), out))
 }
 
 /// [`adaptive_threshold`] writing row `y` of the result to `out[y·stride ..][..width]` (e.g.
-/// straight into a contour finder's padded label buffer), with reusable working memory.
+/// straight into a contour finder's padded label buffer), with reusable working memory;
+/// `source` names the image for the calls that share its row classes (see
+/// `adaptive_fast::adaptive_threshold_fast`: one name must always stand for the same pixels).
 /// Errors as [`adaptive_threshold`], and `InvalidArgument` when `out` cannot hold the rows.
 pub(crate) fn adaptive_threshold_into(
     image: GrayView<'_>,
@@ -62,6 +65,7 @@ pub(crate) fn adaptive_threshold_into(
     out: &mut [u8],
     stride: usize,
     scratch: &mut AdaptiveScratch,
+    source: Option<u64>,
 ) -> Result<(), Error> {
     let b = params.block_size;
     if b < 3 || b.is_multiple_of(2) || b > MAX_KERNEL_SIDE {
@@ -98,6 +102,7 @@ pub(crate) fn adaptive_threshold_into(
         out,
         stride,
         scratch,
+        source,
     ) {
         return Ok(());
     }
@@ -232,6 +237,7 @@ mod tests {
                             &mut got,
                             w as usize,
                             &mut scratch,
+                            None,
                         ) {
                             fast += 1;
                             assert_eq!(
@@ -281,11 +287,8 @@ mod tests {
                     c: 7.0,
                     inverse: true,
                 };
-                if let Some(id) = name {
-                    scratch.name_source(id);
-                }
                 let mut out = vec![0u8; (w * h) as usize];
-                adaptive_threshold_into(GrayView::of(g), &p, &mut out, w as usize, scratch)
+                adaptive_threshold_into(GrayView::of(g), &p, &mut out, w as usize, scratch, name)
                     .unwrap();
                 out
             };
@@ -344,6 +347,7 @@ mod tests {
                     &mut out[stride + 1..],
                     stride,
                     &mut scratch,
+                    None,
                 )
                 .unwrap();
                 for y in 0..h + 2 {
@@ -358,8 +362,15 @@ mod tests {
                 }
                 let short = &mut out[..(h - 1) * stride + w - 1];
                 assert!(
-                    adaptive_threshold_into(GrayView::of(&g), &p, short, stride, &mut scratch)
-                        .is_err()
+                    adaptive_threshold_into(
+                        GrayView::of(&g),
+                        &p,
+                        short,
+                        stride,
+                        &mut scratch,
+                        None
+                    )
+                    .is_err()
                 );
             }
         }

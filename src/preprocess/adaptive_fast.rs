@@ -26,7 +26,7 @@
 //!   probed first, and output rows whose windows contain a probed row without any constant
 //!   chunk are computed densely without classifying anything else, so busy images pay almost
 //!   nothing for the test. The classes depend on the source only: calls on one source named by
-//!   the caller (`AdaptiveScratch::name_source`; the detector's window sizes) share them.
+//!   the caller (`adaptive_threshold_fast`'s `source`; the detector's window sizes) share them.
 
 use super::GrayView;
 use super::blur::{Scale, scale_for_area};
@@ -306,21 +306,9 @@ pub struct AdaptiveScratch {
     prefix: Vec<u32>,
     chunks: [Vec<u16>; 3],
     segments: Vec<(usize, usize, Option<u8>)>,
-    /// The source named for the next call ([`name_source`](Self::name_source)).
-    source: Option<u64>,
-    /// The named source (and its size) whose rows `codes` and `state` classify.
+    /// The named source (and its size) whose rows `codes` and `state` classify (see
+    /// [`adaptive_threshold_fast`]'s `source`).
     classes_of: Option<(u64, usize, usize)>,
-}
-
-impl AdaptiveScratch {
-    /// Names the next call's source image: `id` must name the same pixels wherever it is
-    /// named. When the call before classified the same named source, its row classes (which
-    /// depend on the source only, not on the window) are used again: the three window sizes of
-    /// one detection classify each row once instead of three times. The name holds for one
-    /// call.
-    pub(crate) fn name_source(&mut self, id: u64) {
-        self.source = Some(id);
-    }
 }
 
 /// Whether [`adaptive_threshold_fast`] handles a `w × h` image with a `kw × kh` window.
@@ -333,6 +321,11 @@ pub(super) fn is_supported(w: usize, h: usize, kw: usize, kh: usize) -> bool {
 /// `out`, row `y` at `out[y·stride ..][..w]`; `false` (nothing written) when
 /// [`is_supported`] does not hold or `out` is too short.
 ///
+/// `source` names the source image (the same name must always stand for the same pixels):
+/// when the call before on `scratch` classified the source of that name, its row classes
+/// (which depend on the source only, not on the window) are used again, so the detector's
+/// window sizes classify each row once instead of once each.
+///
 /// The loops run compiled for AVX2 where the CPU has it (`crate::simd`; integer arithmetic, so
 /// the bytes do not depend on it).
 #[allow(clippy::too_many_arguments)]
@@ -344,6 +337,7 @@ pub(super) fn adaptive_threshold_fast(
     out: &mut [u8],
     stride: usize,
     scratch: &mut AdaptiveScratch,
+    source: Option<u64>,
 ) -> bool {
     crate::simd::widest(FastThreshold {
         src,
@@ -353,6 +347,7 @@ pub(super) fn adaptive_threshold_fast(
         out,
         stride,
         scratch,
+        source,
     })
 }
 
@@ -365,6 +360,7 @@ struct FastThreshold<'a, 'b> {
     out: &'b mut [u8],
     stride: usize,
     scratch: &'b mut AdaptiveScratch,
+    source: Option<u64>,
 }
 
 impl crate::simd::Kernel for FastThreshold<'_, '_> {
@@ -379,10 +375,10 @@ impl crate::simd::Kernel for FastThreshold<'_, '_> {
             out,
             stride,
             scratch,
+            source,
         } = self;
         let (w, h) = (src.width(), src.height());
-        // The name holds for this call only, whatever it does.
-        let source = scratch.source.take().map(|id| (id, w, h));
+        let source = source.map(|id| (id, w, h));
         if !is_supported(w, h, kw, kh) || stride < w || out.len() < (h - 1) * stride + w {
             return false;
         }
@@ -822,6 +818,7 @@ mod tests {
                         out: &mut out,
                         stride: w,
                         scratch: &mut scratch,
+                        source: None,
                     };
                     let done = if baseline {
                         crate::simd::baseline(k)
