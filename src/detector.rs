@@ -357,7 +357,7 @@ impl Detector {
     ///
     /// Thresholds that give the same binary image (no pixel value in `(t', t]`) share one
     /// detection, and one that gives a constant image (every pixel `≤ t` or every pixel `> t`)
-    /// none when that result is known to be empty (see [`detect_at_threshold`]).
+    /// none when that result is known to be empty (see `detect_at_threshold`).
     pub fn detect_iterative(&self, gray: &GrayImage) -> Result<IterativeResult, Error> {
         let thresholds: Vec<u8> = method::ITERATIVE_THRESHOLDS.to_vec();
         let mut histogram = [0usize; 256];

@@ -4,7 +4,7 @@
 //!
 //! Fields can be set by OpenCV's own (camelCase) names with [`DetectorParameters::set`], and read
 //! from the YAML / JSON that `DetectorParameters::writeDetectorParameters` writes with
-//! [`DetectorParameters::from_opencv_file`].
+//! [`DetectorParameters::read_opencv_file`].
 
 use crate::Error;
 use crate::filestorage::{self, Node};

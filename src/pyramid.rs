@@ -75,7 +75,7 @@ fn coefficients(f: f32) -> [i32; 2] {
 /// `cv::resize(src, dst, Size(new_w, new_h), 0, 0, INTER_LINEAR)` in OpenCV 4.14.
 ///
 /// Pixel centres are aligned (`x_src = (x_dst + 0.5)·w/new_w − 0.5`), coefficients are 11-bit
-/// fixed point (see [`axis`] for their exact rounding), the horizontal pass keeps
+/// fixed point (see `x_axis` for their exact rounding), the horizontal pass keeps
 /// `S[x]·α₀ + S[x+1]·α₁` in 32 bits (edge columns: `S[edge]·2048`), and the vertical pass is
 /// OpenCV's `((β₀·(R₀>>4))>>16) + ((β₁·(R₁>>4))>>16) + 2) >> 2`, rows clamped to the image.
 /// As in OpenCV, an exact halving in both directions is done by 2×2 averaging

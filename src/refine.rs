@@ -60,7 +60,7 @@ fn inside(p: [f32; 2], cols: usize, rows: usize) -> bool {
 /// (imgproc/src/cornersubpix.cpp) on an 8-bit image in an IPP-enabled OpenCV 4.14 build.
 ///
 /// For each corner `q`, repeatedly: sample the `(2w+3)×(2h+3)` neighbourhood around `q`
-/// bilinearly (as `getRectSubPix` does, see [`rect_sub_pix`]), take central-difference gradients
+/// bilinearly (as `getRectSubPix` does, see `rect_sub_pix`), take central-difference gradients
 /// `g` in float, weight them with `exp(-x²)·exp(-y²)` over the normalised window (float), and solve
 /// `Σ g gᵀ · q' = Σ g gᵀ · p` in double for the new position `q'` (2×2 inverse, OpenCV's order).
 /// Stop after `max_iter` steps (capped to 100) or when the squared step is at most `epsilon²`;

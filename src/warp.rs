@@ -368,7 +368,7 @@ pub fn warp_perspective_nearest(
 }
 
 /// `warpPerspective(image, dst, m_inv, Size(width, height), INTER_NEAREST | WARP_INVERSE_MAP)`:
-/// `m_inv` maps destination pixels to source pixels. See [`warp_nearest_into`] for the exact
+/// `m_inv` maps destination pixels to source pixels. See `warp_nearest_into` for the exact
 /// arithmetic.
 pub fn warp_perspective_nearest_inverse(
     image: &GrayImage,

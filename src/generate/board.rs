@@ -180,7 +180,7 @@ fn check_size(width: u32, height: u32, margin: u32) -> Result<(u32, u32), Error>
 
 /// `cv::aruco::GridBoard(...).generateImage((width, height), margin, border_bits)`: the board,
 /// byte-identical to OpenCV 4.14's — white, markers from
-/// [`marker_image`](super::marker_image).
+/// [`marker_image`].
 ///
 /// Errors where OpenCV raises: ids outside the dictionary, a marker smaller than its cell count,
 /// and markers running out of the margin box (the image is wider, relative to the board, than

@@ -1,6 +1,6 @@
 //! Pre-processing, byte-identical to OpenCV 4.14 on 8-bit gray images.
 //!
-//! One module per operation; each is a pure function of a [`GrayImage`](image::GrayImage) and a
+//! One module per operation; each is a pure function of a [`GrayImage`] and a
 //! parameter struct whose `Default` is OpenCV's default (or, where OpenCV has none, the value the
 //! seed paper and the ArUco detector use). None of them touches files or threads; invalid
 //! parameters give [`Error::InvalidArgument`](crate::Error::InvalidArgument), and every operation

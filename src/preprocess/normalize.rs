@@ -68,7 +68,7 @@ pub(crate) fn normalize_lut(smin: u8, smax: u8, alpha: f64, beta: f64) -> [u8; 2
 
 /// Stretches the image linearly so that its minimum maps to `min(alpha, beta)` and its maximum
 /// to `max(alpha, beta)`; matches `cv::normalize(src, dst, alpha, beta, NORM_MINMAX)` on 8-bit
-/// images bit for bit (see [`normalize_lut`] for the exact arithmetic). A constant image becomes
+/// images bit for bit (see `normalize_lut` for the exact arithmetic). A constant image becomes
 /// `round(min(alpha, beta))` everywhere (saturated to 0..255). `alpha` and `beta` must be finite.
 pub fn min_max_normalize(image: &GrayImage, params: &NormalizeParams) -> Result<GrayImage, Error> {
     if !params.alpha.is_finite() || !params.beta.is_finite() {

@@ -6,7 +6,7 @@
 //! uneven, fouling lowers the contrast below `adaptiveThreshConstant`, and OpenCV's inverted mode
 //! may keep the inner outline of a 3D marker). The [`Detector`](crate::Detector) therefore runs its
 //! unchanged candidate search and decoding on several views of the frame, each in both
-//! polarities ([`views`]), and these stages combine the results:
+//! polarities ([`UnderwaterParams::views`]), and these stages combine the results:
 //!
 //! 1. [`fuse`]: detections of one place are grouped, its id is voted (one vote per view), the
 //!    corners are the median of the winning id's detections;
