@@ -12,8 +12,10 @@
 //! The reader takes only the files it is sure of and gives `None` for anything else, which the
 //! caller then hands to the `png` crate — so every error message, every unusual file and every
 //! colour type stay the crate's. Taken: colour type 0 (gray), bit depth 8, no interlace;
-//! chunks `IHDR`, `IDAT`… and `IEND` only, nothing after, every CRC right (the crate checks
-//! them too); one zlib stream giving exactly `(width + 1) · height` bytes and ending with the
+//! chunks `IHDR`, `IDAT`… and `IEND`, and between them ancillary chunks that change no pixel
+//! (`pHYs`, `gAMA`, `tEXt` and the like, up to 1 MiB in all; see `is_inert_ancillary`) but not
+//! between two `IDAT`s, nothing after `IEND`, every CRC right (the crate checks them too; it
+//! would skip an ancillary chunk with a wrong one, this reader declines it); one zlib stream giving exactly `(width + 1) · height` bytes and ending with the
 //! last `IDAT` (bytes after its end are declined, but for the few the inflater has already read
 //! ahead, which the crate ignores too); filter types 0–4. The Adler-32 of the stream is not
 //! checked, as the crate does not check it by default. Pixels: the PNG specification (ISO/IEC
@@ -30,6 +32,34 @@ const MAX_PIXELS: usize = 256 << 20;
 const OUTPUT_SLACK: usize = 64;
 
 const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1A, b'\n'];
+
+/// Most bytes of ancillary chunks taken (the crate keeps text and EXIF chunks in memory under
+/// its allocation limit; far below it, that limit cannot decide anything).
+const MAX_ANCILLARY_BYTES: usize = 1 << 20;
+
+/// Whether `kind` is an ancillary chunk that changes no pixel of an 8-bit gray image in the
+/// `png` crate's read, and that the crate reads or skips without failing whatever it holds:
+/// ancillary (bit 5 of the first byte: lower case), four letters, and none of
+///
+/// * `tRNS` (the crate then expands the image to gray + alpha),
+/// * `iCCP`, `zTXt`, `iTXt` (compressed; the crate inflates or keeps them under its allocation
+///   limit, which a large one could exhaust),
+/// * `acTL`, `fcTL`, `fdAT` (an animation: the crate checks its sequence).
+///
+/// Everything else the crate parses or skips and, when a chunk's contents are malformed or in
+/// the wrong place, ignores (`StreamingDecoder::parse_chunk`: "benign errors in auxiliary
+/// chunks"). OpenCV's libpng read does not change an 8-bit gray image for any of them either:
+/// `gAMA`/`sRGB` matter only to its colour-to-gray conversion, `sBIT` only with
+/// `png_set_shift`, which OpenCV does not ask for. What such files usually carry: `pHYs`
+/// (ffmpeg, GIMP), `gAMA`, `cHRM`, `sRGB`, `bKGD`, `tIME`, `tEXt`.
+fn is_inert_ancillary(kind: &[u8; 4]) -> bool {
+    kind.iter().all(u8::is_ascii_alphabetic)
+        && kind[0].is_ascii_lowercase()
+        && !matches!(
+            kind,
+            b"tRNS" | b"iCCP" | b"zTXt" | b"iTXt" | b"acTL" | b"fcTL" | b"fdAT"
+        )
+}
 
 /// One chunk: its type and data, the CRC checked.
 fn chunk(bytes: &[u8], pos: usize) -> Option<([u8; 4], &[u8], usize)> {
@@ -72,11 +102,17 @@ pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
     inflater.ignore_adler32();
     let mut written = 0usize;
     let mut seen_idat = false;
+    // A chunk other than IDAT came after the data: no more data may follow.
+    let mut idat_closed = false;
+    let mut ancillary_bytes = 0usize;
     loop {
         let (kind, data, next) = chunk(bytes, pos)?;
         pos = next;
         match &kind {
             b"IDAT" => {
+                if idat_closed {
+                    return None;
+                }
                 seen_idat = true;
                 // The stream must end with the last IDAT: no data after its end.
                 if inflater.is_done() && !data.is_empty() {
@@ -100,6 +136,13 @@ pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
                 }
             }
             b"IEND" if seen_idat => break,
+            k if is_inert_ancillary(k) => {
+                ancillary_bytes += data.len();
+                if ancillary_bytes > MAX_ANCILLARY_BYTES {
+                    return None;
+                }
+                idat_closed = seen_idat;
+            }
             _ => return None,
         }
     }
@@ -556,15 +599,85 @@ mod tests {
         let parts = chunks(&good);
         let (ihdr, idat, iend) = (&parts[0], &parts[1], &parts[parts.len() - 1]);
         assert_eq!(assemble(&parts), good);
-        // An ancillary chunk (the crate reads it), and one after the data: declined.
-        let phys = (
-            [b'p', b'H', b'Y', b's'],
-            vec![0, 0, 3, 232, 0, 0, 3, 232, 1],
+        // Ancillary chunks that change no pixel, before and after the data (malformed or
+        // misplaced ones too: the crate ignores them): taken, the crate's image.
+        let phys = (*b"pHYs", vec![0, 0, 3, 232, 0, 0, 3, 232, 1]);
+        let text = (*b"tEXt", b"Comment\0seamark".to_vec());
+        let short_gama = (*b"gAMA", vec![0, 1]);
+        let private = (*b"prVt", vec![7; 300]);
+        for extra in [
+            vec![phys.clone()],
+            vec![text.clone(), short_gama.clone(), private.clone()],
+        ] {
+            for after in [false, true] {
+                let mut parts = vec![ihdr.clone()];
+                if !after {
+                    parts.extend(extra.iter().cloned());
+                }
+                parts.push(idat.clone());
+                if after {
+                    parts.extend(extra.iter().cloned());
+                }
+                parts.push(iend.clone());
+                let bytes = assemble(&parts);
+                assert_eq!(crate_read(&bytes).as_deref(), Some(&pixels[..]));
+                let img = decode(&bytes).unwrap_or_else(|| panic!("{extra:?} after: {after}"));
+                assert_eq!(img.as_raw(), &pixels);
+            }
+        }
+        let split = idat.1.len() / 2;
+        let (first, second) = (
+            (idat.0, idat.1[..split].to_vec()),
+            (idat.0, idat.1[split..].to_vec()),
         );
-        let with_phys = assemble(&[ihdr.clone(), phys.clone(), idat.clone(), iend.clone()]);
-        assert!(decode(&with_phys).is_none());
-        assert_eq!(crate_read(&with_phys).as_deref(), Some(&pixels[..]));
-        assert!(decode(&assemble(&[ihdr.clone(), idat.clone(), phys, iend.clone()])).is_none());
+        // Declined: a chunk between two IDATs; chunks that change the image or that the crate
+        // may refuse (tRNS, compressed ones, an animation's), unknown critical chunks, types that
+        // are not four letters, a wrong CRC in an ancillary chunk, more than 1 MiB of them.
+        let declined = |parts: &[([u8; 4], Vec<u8>)], what: &str| {
+            assert!(decode(&assemble(parts)).is_none(), "{what}");
+        };
+        declined(
+            &[
+                ihdr.clone(),
+                first.clone(),
+                phys.clone(),
+                second.clone(),
+                iend.clone(),
+            ],
+            "pHYs between IDATs",
+        );
+        for kind in [
+            *b"tRNS", *b"iCCP", *b"zTXt", *b"iTXt", *b"acTL", *b"fcTL", *b"fdAT", *b"PLTE",
+            *b"ABCD", *b"a1cd", *b"ab d",
+        ] {
+            declined(
+                &[
+                    ihdr.clone(),
+                    (kind, vec![0, 0, 1, 0]),
+                    idat.clone(),
+                    iend.clone(),
+                ],
+                &String::from_utf8_lossy(&kind),
+            );
+        }
+        let mut bad_crc = assemble(&[ihdr.clone(), phys.clone(), idat.clone(), iend.clone()]);
+        let crc_at = 8 + 25 + 8 + phys.1.len();
+        bad_crc[crc_at] ^= 1;
+        assert!(decode(&bad_crc).is_none());
+        assert_eq!(crate_read(&bad_crc).as_deref(), Some(&pixels[..]));
+        let big = (*b"tEXt", vec![b'a'; MAX_ANCILLARY_BYTES / 2 + 1]);
+        declined(
+            &[
+                ihdr.clone(),
+                big.clone(),
+                big.clone(),
+                idat.clone(),
+                iend.clone(),
+            ],
+            "over 1 MiB of ancillary chunks",
+        );
+        let img = decode(&assemble(&[ihdr.clone(), big, idat.clone(), iend.clone()]));
+        assert_eq!(img.map(|i| i.into_raw()), Some(pixels.clone()));
         // Other colour types, depths and interlacing: declined.
         for (byte, value) in [(8, 16u8), (9, 4), (9, 2), (12, 1)] {
             let mut header = ihdr.clone();
@@ -575,14 +688,7 @@ mod tests {
         assert!(decode(&assemble(&[ihdr.clone(), idat.clone()])).is_none());
         assert!(decode(&assemble(&[ihdr.clone(), iend.clone()])).is_none());
         let empty = ([b'I', b'D', b'A', b'T'], Vec::new());
-        let split = idat.1.len() / 2;
-        let halves = [
-            ihdr.clone(),
-            (idat.0, idat.1[..split].to_vec()),
-            empty.clone(),
-            (idat.0, idat.1[split..].to_vec()),
-            iend.clone(),
-        ];
+        let halves = [ihdr.clone(), first, empty.clone(), second, iend.clone()];
         assert_eq!(decode(&assemble(&halves)).unwrap().as_raw(), &pixels);
         // Bytes after the stream's end: the crate ignores them; this reader declines them or,
         // where the inflater has already read them ahead, gives the crate's image.
@@ -628,6 +734,32 @@ mod tests {
             ]))
             .is_none()
         );
+    }
+
+    #[test]
+    fn the_oracles_gray_files_with_ancillary_chunks_are_read_directly() {
+        // OpenCV's reads of these files are goldens of the parity suite (golden/png_read.json);
+        // here: which of them this reader takes, each equal to the crate's image.
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/images/png_read");
+        for (name, taken) in [
+            ("gray8_random_23x41", true),
+            ("gray8_gama45455_23x41", true),
+            ("gray8_ancillary_23x41", true),
+            ("gray8_phys_1920x8", true),
+            ("gray8_trns_23x41", false),
+            ("graya8_bkgd_23x41", false),
+            ("rgb8_phys_time_33x31", false),
+        ] {
+            let bytes = std::fs::read(dir.join(format!("{name}.png"))).unwrap();
+            match decode(&bytes) {
+                Some(img) => {
+                    assert!(taken, "{name} taken");
+                    assert_eq!(Some(img.into_raw()), crate_read(&bytes), "{name}");
+                }
+                None => assert!(!taken, "{name} declined"),
+            }
+        }
     }
 
     #[test]

@@ -83,11 +83,12 @@ def _image_data(samples, bit_depth, channels, filter_base):
 
 
 def png_bytes(samples, colour_type, bit_depth, palette=None, trns=None, gama=None, srgb=None, chrm=None,
-              interlace=False, filter_base=0, before_plte=(), after_plte=()):
+              interlace=False, filter_base=0, before_plte=(), after_plte=(), after_idat=()):
     """A PNG file. `samples`: (h, w) or (h, w, channels) integers as stored (palette indices for
     colour type 3). `palette`: list of (r, g, b); `trns`: bytes of the tRNS chunk's payload;
     `gama`: the gAMA value (gamma x 100000); `srgb`: rendering intent; `chrm`: 8 ints;
-    `before_plte` / `after_plte`: further (type, payload) chunks (sBIT before, bKGD after PLTE)."""
+    `before_plte` / `after_plte`: further (type, payload) chunks (sBIT before, bKGD after PLTE);
+    `after_idat`: chunks between the image data and IEND (tEXt, tIME)."""
     samples = np.asarray(samples)
     h, w = samples.shape[:2]
     ch = CHANNELS[colour_type]
@@ -112,7 +113,10 @@ def png_bytes(samples, colour_type, bit_depth, palette=None, trns=None, gama=Non
                         for i, (x0, y0, dx, dy) in enumerate(ADAM7))
     else:
         data = _image_data(samples, bit_depth, ch, filter_base)
-    out += chunk(b"IDAT", zlib.compress(data, 9)) + chunk(b"IEND", b"")
+    out += chunk(b"IDAT", zlib.compress(data, 9))
+    for kind, body in after_idat:
+        out += chunk(kind, body)
+    out += chunk(b"IEND", b"")
     return out
 
 

@@ -620,6 +620,19 @@ def png_cases():
     add("rgb8_phys_time_33x31", "random RGB, pHYs and tIME", pngfile.png_bytes(
         rand_odd, 2, 8, before_plte=[(b"pHYs", bytes.fromhex("00000b1300000b1301")),
                                      (b"tIME", bytes.fromhex("07ea060e091f1b"))]))
+    # what other writers put into 8-bit gray files (ffmpeg and GIMP: pHYs; ImageMagick: gAMA,
+    # cHRM, bKGD, tIME, tEXt), before and after the data; seamark reads these directly
+    # (io::png_gray8), so OpenCV's read of them is the golden of that reader too
+    text = b"Software\x00seamark oracle"
+    add("gray8_ancillary_23x41", "gray, pHYs, sBIT 5, bKGD 200, cHRM, sRGB, gAMA, tIME, tEXt, a private chunk; tEXt and tIME after the data",
+        pngfile.png_bytes(g8, 0, 8, gama=45455, srgb=0, chrm=chrm,
+                          before_plte=[(b"pHYs", bytes.fromhex("00000b1300000b1301")), (b"sBIT", b"\x05"),
+                                       (b"bKGD", bytes.fromhex("00c8")), (b"tIME", bytes.fromhex("07ea060e091f1b")),
+                                       (b"tEXt", text), (b"prVt", b"\x01\x02\x03")],
+                          after_idat=[(b"tEXt", b"Comment\x00after the data"), (b"tIME", bytes.fromhex("07ea0c190a0000"))]))
+    add("gray8_phys_1920x8", "gray noise, pHYs (what ffmpeg writes), the five filter types by turns", pngfile.png_bytes(
+        r.integers(0, 256, (8, 1920), dtype=np.uint16), 0, 8, filter_base=1,
+        before_plte=[(b"pHYs", bytes.fromhex("000000010000000100"))]))
     return out
 
 
