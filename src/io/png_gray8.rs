@@ -737,6 +737,67 @@ mod tests {
     }
 
     #[test]
+    fn random_ancillary_chunks_give_the_crates_image_or_are_declined() {
+        // Chunks the crate parses (with random, mostly malformed contents), unknown ancillary
+        // ones and the excluded kinds, 0–3 of them before and after the data: wherever this
+        // reader takes the file, the crate reads the same image, and it takes every file
+        // whose chunks are all inert.
+        let (w, h) = (37u32, 9u32);
+        let pixels = picture(w, h, 11);
+        let parts = chunks(&encode(w, h, &pixels, FilterType::Adaptive));
+        let (ihdr, idat, iend) = (&parts[0], &parts[1], &parts[parts.len() - 1]);
+        let kinds: [&[u8; 4]; 22] = [
+            b"gAMA", b"sRGB", b"cHRM", b"pHYs", b"sBIT", b"bKGD", b"tIME", b"tEXt", b"eXIf",
+            b"cICP", b"mDCV", b"cLLI", b"hIST", b"sPLT", b"prVt", b"zzzz", b"tRNS", b"iCCP",
+            b"zTXt", b"iTXt", b"fcTL", b"acTL",
+        ];
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        };
+        let (mut taken, mut declined) = (0, 0);
+        for _ in 0..400 {
+            let mut before = Vec::new();
+            let mut after = Vec::new();
+            let mut inert = true;
+            for _ in 0..next(4) {
+                let kind = *kinds[next(kinds.len() as u64) as usize];
+                let len = next(40) as usize;
+                let data: Vec<u8> = (0..len).map(|_| next(256) as u8).collect();
+                inert &= is_inert_ancillary(&kind);
+                if next(2) == 0 {
+                    before.push((kind, data));
+                } else {
+                    after.push((kind, data));
+                }
+            }
+            let mut all = vec![ihdr.clone()];
+            all.extend(before);
+            all.push(idat.clone());
+            all.extend(after);
+            all.push(iend.clone());
+            let bytes = assemble(&all);
+            match decode(&bytes) {
+                Some(img) => {
+                    taken += 1;
+                    assert_eq!(Some(img.into_raw()), crate_read(&bytes), "{all:?}");
+                }
+                None => {
+                    declined += 1;
+                    assert!(!inert, "inert chunks declined: {all:?}");
+                }
+            }
+        }
+        assert!(
+            taken > 100 && declined > 100,
+            "{taken} taken, {declined} declined"
+        );
+    }
+
+    #[test]
     fn the_oracles_gray_files_with_ancillary_chunks_are_read_directly() {
         // OpenCV's reads of these files are goldens of the parity suite (golden/png_read.json);
         // here: which of them this reader takes, each equal to the crate's image.
