@@ -374,8 +374,9 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
             .ok_or_else(|| Error::Decode("JPEG: image too large".into()));
     }
     if format == Format::Png {
-        // A plain 8-bit gray file (what OpenCV's imwrite makes of a gray frame) is the same
-        // image in both reads, read directly (`png_gray8`); anything else goes to the crate.
+        // A plain 8-bit gray file (what OpenCV's imwrite makes of a gray frame, or another
+        // writer with ancillary chunks that change no pixel) is the same image in both reads,
+        // read directly (`png_gray8`); anything else goes to the crate.
         if let Some(g) = crate::io::png_gray8::decode(bytes) {
             return Ok(g);
         }

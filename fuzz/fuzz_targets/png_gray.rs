@@ -1,0 +1,39 @@
+//! Differential: seamark's gray read of an 8-bit gray PNG (colour type 0, depth 8) against the
+//! `image` crate's. For such files OpenCV's gray read is the stored samples, and so is the
+//! crate's; seamark reads most of them directly (`io::png_gray8`: its own chunk walk and
+//! unfiltering, ancillary chunks skipped) and the rest through the crate. Both must give the
+//! same pixels, and seamark must not read a file the crate refuses.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use seamark::decode::{DecodeParams, Read, decode_with};
+
+fuzz_target!(|data: &[u8]| {
+    // The PNG signature, then the IHDR chunk (as both readers require): bit depth at byte 24,
+    // colour type at 25.
+    if data.len() < 33
+        || data[..8] != [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1A, b'\n']
+        || &data[12..16] != b"IHDR"
+        || data[24] != 8
+        || data[25] != 0
+    {
+        return;
+    }
+    let params = DecodeParams {
+        read: Some(Read::Grayscale),
+        max_pixels: 1 << 18,
+        apply_orientation: false,
+        ..DecodeParams::default()
+    };
+    let Ok(ours) = decode_with(data, &params) else {
+        return;
+    };
+    match image::load_from_memory_with_format(data, image::ImageFormat::Png) {
+        Ok(theirs) => assert_eq!(
+            ours.image.as_raw(),
+            theirs.into_luma8().as_raw(),
+            "pixels differ from the crate's"
+        ),
+        Err(e) => panic!("seamark read a file the crate refuses: {e}"),
+    }
+});
