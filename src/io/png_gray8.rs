@@ -15,9 +15,10 @@
 //! chunks `IHDR`, `IDAT`… and `IEND`, and between them ancillary chunks that change no pixel
 //! (`pHYs`, `gAMA`, `tEXt` and the like, up to 1 MiB in all; see `is_inert_ancillary`) but not
 //! between two `IDAT`s, nothing after `IEND`, every CRC right (the crate checks them too; it
-//! would skip an ancillary chunk with a wrong one, this reader declines it); one zlib stream giving exactly `(width + 1) · height` bytes and ending with the
-//! last `IDAT` (bytes after its end are declined, but for the few the inflater has already read
-//! ahead, which the crate ignores too); filter types 0–4. The Adler-32 of the stream is not
+//! would skip an ancillary chunk with a wrong one, this reader declines it); one zlib stream
+//! giving exactly `(width + 1) · height` bytes and ending with the last `IDAT` (bytes after its
+//! end are declined, but for the few the inflater has already read ahead, which the crate
+//! ignores too); filter types 0–4. The Adler-32 of the stream is not
 //! checked, as the crate does not check it by default. Pixels: the PNG specification (ISO/IEC
 //! 15948, clause 9, "Filtering"), filters None, Sub, Up, Average and Paeth for one byte per
 //! pixel; the tests compare every case with the crate's output.

@@ -3,7 +3,8 @@
 `noisy_vs_opencv.py` (the same commands, single thread).
 
 For each case: `perf record -e cpu-clock` of the command (the six frames, repeated `--repeat`
-times, so that short cases get enough samples), then every sample's address resolved with
+times so that the short cases get enough samples; the iterative method's run, twenty times
+longer, takes them once), then every sample's address resolved with
 `addr2line -i` through the inlining chain to the innermost frame that is neither the standard
 library nor `pulp`'s dispatch wrappers: its source file (and, in the contour finder, its
 function) names the stage. That is what separates the generic `pulp` dispatch functions and
@@ -12,9 +13,9 @@ threshold's kernel, CLAHE's blend, the sweep, `approxPolyDP`'s search all run in
 functions.
 
 Prints one table: the share of samples per stage and case (shares only: on a shared machine the
-seconds under `perf` say little; take them from `noisy_vs_opencv.py`'s table). Needs `perf` (Debian: linux-perf) and binutils'
-`addr2line`, and a release binary with debug information (the workspace's release profile has
-it). Usage:
+seconds under `perf` say little; take them from `noisy_vs_opencv.py`'s table). Needs `perf`
+(Debian: linux-perf), binutils' `addr2line` and `nm`, and a release binary with debug
+information (the workspace's release profile has it). Usage:
 
     tools/oracle/.venv/bin/python tools/bench/noisy_profile.py [--repeat 10] [--no-build]
 
