@@ -2,7 +2,9 @@
 //! `image` crate's. For such files OpenCV's gray read is the stored samples, and so is the
 //! crate's; seamark reads most of them directly (`io::png_gray8`: its own chunk walk and
 //! unfiltering, ancillary chunks skipped) and the rest through the crate. Both must give the
-//! same pixels, and seamark must not read a file the crate refuses.
+//! same pixels, and seamark must not read a file the crate refuses, but for the one kind that
+//! OpenCV reads and the crate refuses: a malformed `cICP` chunk before the data (the fixture
+//! `png_read/gray8_malformed_ancillary_23x41.png`).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -34,6 +36,26 @@ fuzz_target!(|data: &[u8]| {
             theirs.into_luma8().as_raw(),
             "pixels differ from the crate's"
         ),
+        Err(_) if malformed_cicp_before_data(data) => {}
         Err(e) => panic!("seamark read a file the crate refuses: {e}"),
     }
 });
+
+/// Whether the first 4-byte `cICP` chunk before the first `IDAT` has a range flag above 1 or
+/// matrix coefficients other than 0 (the crate's `parse_cicp` then fails the whole file).
+fn malformed_cicp_before_data(data: &[u8]) -> bool {
+    let mut pos = 8;
+    while let Some(head) = data.get(pos..pos + 8) {
+        let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
+        let kind = &head[4..8];
+        let Some(body) = data.get(pos + 8..(pos + 8).saturating_add(len)) else {
+            return false;
+        };
+        match kind {
+            b"IDAT" => return false,
+            b"cICP" if len == 4 => return body[2] != 0 || body[3] > 1,
+            _ => pos += 12 + len,
+        }
+    }
+    false
+}

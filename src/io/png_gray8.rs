@@ -13,7 +13,7 @@
 //! caller then hands to the `png` crate — so every error message, every unusual file and every
 //! colour type stay the crate's. Taken: colour type 0 (gray), bit depth 8, no interlace;
 //! chunks `IHDR`, `IDAT`… and `IEND`, and between them ancillary chunks that change no pixel
-//! (`pHYs`, `gAMA`, `tEXt` and the like, up to 1 MiB in all; see `is_inert_ancillary`) but not
+//! (`pHYs`, `gAMA`, `tEXt`, `iCCP` and the like, up to 1 MiB in all; see `is_inert_ancillary`) but not
 //! between two `IDAT`s, nothing after `IEND`, every CRC right (the crate checks them too; it
 //! would skip an ancillary chunk with a wrong one, this reader declines it); one zlib stream
 //! giving exactly `(width + 1) · height` bytes and ending with the last `IDAT` (bytes after its
@@ -38,28 +38,36 @@ const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1A, b'\n'];
 /// its allocation limit; far below it, that limit cannot decide anything).
 const MAX_ANCILLARY_BYTES: usize = 1 << 20;
 
+/// Most bytes of one `iCCP` chunk taken. The crate inflates the first profile with its
+/// allocation limit (`image`'s default 512 MiB) as the bound and counts the profile against
+/// that limit; a deflate stream expands at most 1032-fold (a 258-byte match in two bits), so a
+/// profile from 256 KiB (at most 264 MiB) leaves the limit room for everything else the crate
+/// allocates, and the limit cannot decide anything.
+const MAX_ICCP_BYTES: usize = 256 << 10;
+
 /// Whether `kind` is an ancillary chunk that changes no pixel of an 8-bit gray image in the
 /// `png` crate's read, and that the crate reads or skips without failing whatever it holds:
 /// ancillary (bit 5 of the first byte: lower case), four letters, and none of
 ///
 /// * `tRNS` (the crate then expands the image to gray + alpha),
-/// * `iCCP`, `zTXt`, `iTXt` (compressed; the crate inflates or keeps them under its allocation
-///   limit, which a large one could exhaust),
 /// * `acTL`, `fcTL`, `fdAT` (an animation: the crate checks its sequence).
 ///
 /// Everything else the crate parses or skips and, when a chunk's contents are malformed or in
 /// the wrong place, ignores (`StreamingDecoder::parse_chunk`: "benign errors in auxiliary
-/// chunks"). OpenCV's libpng read does not change an 8-bit gray image for any of them either:
-/// `gAMA`/`sRGB` matter only to its colour-to-gray conversion, `sBIT` only with
+/// chunks"). The compressed ones among them: `zTXt` and `iTXt` are kept compressed (their raw
+/// bytes counted against the allocation limit, as `tEXt`'s are: within [`MAX_ANCILLARY_BYTES`]
+/// that limit cannot decide anything); the first `iCCP` before the data is inflated, its errors
+/// ignored, the profile counted against the limit, so one chunk is taken only up to
+/// [`MAX_ICCP_BYTES`]. OpenCV's libpng read does not change an 8-bit gray image for any of them
+/// either: `gAMA`/`sRGB`/`iCCP` matter only to its colour-to-gray conversion (libpng reports a
+/// malformed profile or text chunk as a benign error: a warning), `sBIT` only with
 /// `png_set_shift`, which OpenCV does not ask for. What such files usually carry: `pHYs`
-/// (ffmpeg, GIMP), `gAMA`, `cHRM`, `sRGB`, `bKGD`, `tIME`, `tEXt`.
+/// (ffmpeg, GIMP), `gAMA`, `cHRM`, `sRGB`, `bKGD`, `tIME`, `tEXt`, and `iCCP` (Photoshop, GIMP
+/// with colour management).
 fn is_inert_ancillary(kind: &[u8; 4]) -> bool {
     kind.iter().all(u8::is_ascii_alphabetic)
         && kind[0].is_ascii_lowercase()
-        && !matches!(
-            kind,
-            b"tRNS" | b"iCCP" | b"zTXt" | b"iTXt" | b"acTL" | b"fcTL" | b"fdAT"
-        )
+        && !matches!(kind, b"tRNS" | b"acTL" | b"fcTL" | b"fdAT")
 }
 
 /// One chunk: its type and data, the CRC checked.
@@ -76,7 +84,9 @@ fn chunk(bytes: &[u8], pos: usize) -> Option<([u8; 4], &[u8], usize)> {
 }
 
 /// The image of a plain 8-bit gray PNG, or `None` for any file this reader does not take (see
-/// the module's documentation); never a different image than the `png` crate's.
+/// the module's documentation); never a different image than the `png` crate's (which refuses
+/// one kind of file that this reader and OpenCV read: a malformed `cICP` chunk before the data,
+/// see the tests' `crate_refuses_cicp`).
 pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
     if bytes.get(..8)? != SIGNATURE {
         return None;
@@ -138,6 +148,9 @@ pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
             }
             b"IEND" if seen_idat => break,
             k if is_inert_ancillary(k) => {
+                if k == b"iCCP" && data.len() > MAX_ICCP_BYTES {
+                    return None;
+                }
                 ancillary_bytes += data.len();
                 if ancillary_bytes > MAX_ANCILLARY_BYTES {
                     return None;
@@ -606,9 +619,28 @@ mod tests {
         let text = (*b"tEXt", b"Comment\0seamark".to_vec());
         let short_gama = (*b"gAMA", vec![0, 1]);
         let private = (*b"prVt", vec![7; 300]);
+        // Compressed chunks, well formed and not: a profile (keyword, method 0, zlib), two of
+        // them (the crate parses the first only), one that does not inflate, compressed text.
+        let zlib = |data: &[u8]| fdeflate::compress_to_vec(data);
+        let profile = [b"gray\0\0".to_vec(), zlib(&[0x5A; 560])].concat();
+        let iccp = (*b"iCCP", profile.clone());
+        let iccp_bad = (*b"iCCP", b"bad\0\0\x78\x9c\xff\xff".to_vec());
+        let ztxt = (
+            *b"zTXt",
+            [b"Comment\0\0".to_vec(), zlib(b"seamark")].concat(),
+        );
+        let ztxt_bad = (*b"zTXt", b"Comment\0\x01\x00".to_vec());
+        let itxt = (
+            *b"iTXt",
+            [b"Comment\0\x01\0en\0Kommentar\0".to_vec(), zlib(b"seamark")].concat(),
+        );
+        let itxt_plain = (*b"iTXt", b"Comment\0\0\0\0\0\xff\xfe".to_vec());
         for extra in [
             vec![phys.clone()],
             vec![text.clone(), short_gama.clone(), private.clone()],
+            vec![iccp.clone(), ztxt.clone(), itxt.clone()],
+            vec![iccp.clone(), iccp.clone(), iccp_bad.clone()],
+            vec![iccp_bad.clone(), ztxt_bad.clone(), itxt_plain.clone()],
         ] {
             for after in [false, true] {
                 let mut parts = vec![ihdr.clone()];
@@ -632,7 +664,7 @@ mod tests {
             (idat.0, idat.1[split..].to_vec()),
         );
         // Declined: a chunk between two IDATs; chunks that change the image or that the crate
-        // may refuse (tRNS, compressed ones, an animation's), unknown critical chunks, types that
+        // may refuse (tRNS, an animation's), unknown critical chunks, types that
         // are not four letters, a wrong CRC in an ancillary chunk, more than 1 MiB of them.
         let declined = |parts: &[([u8; 4], Vec<u8>)], what: &str| {
             assert!(decode(&assemble(parts)).is_none(), "{what}");
@@ -648,8 +680,7 @@ mod tests {
             "pHYs between IDATs",
         );
         for kind in [
-            *b"tRNS", *b"iCCP", *b"zTXt", *b"iTXt", *b"acTL", *b"fcTL", *b"fdAT", *b"PLTE",
-            *b"ABCD", *b"a1cd", *b"ab d",
+            *b"tRNS", *b"acTL", *b"fcTL", *b"fdAT", *b"PLTE", *b"ABCD", *b"a1cd", *b"ab d",
         ] {
             declined(
                 &[
@@ -679,6 +710,24 @@ mod tests {
         );
         let img = decode(&assemble(&[ihdr.clone(), big, idat.clone(), iend.clone()]));
         assert_eq!(img.map(|i| i.into_raw()), Some(pixels.clone()));
+        // A malformed cICP before the data: the crate refuses the file, OpenCV reads it (the
+        // fixture named in `crate_refuses_cicp`), and so does this reader.
+        let bad_cicp = (*b"cICP", vec![1, 13, 1, 5]);
+        assert!(crate_refuses_cicp(std::slice::from_ref(&bad_cicp)));
+        let bytes = assemble(&[ihdr.clone(), bad_cicp.clone(), idat.clone(), iend.clone()]);
+        assert!(crate_read(&bytes).is_none());
+        assert_eq!(decode(&bytes).map(|i| i.into_raw()), Some(pixels.clone()));
+        // After the data the crate ignores it (out of place: a benign error).
+        let bytes = assemble(&[ihdr.clone(), idat.clone(), bad_cicp, iend.clone()]);
+        assert_eq!(crate_read(&bytes).as_deref(), Some(&pixels[..]));
+        // A profile chunk over 256 KiB: declined (the crate could inflate it to most of its
+        // allocation limit); one of exactly 256 KiB taken.
+        for (len, taken) in [(MAX_ICCP_BYTES, true), (MAX_ICCP_BYTES + 1, false)] {
+            let mut data = profile.clone();
+            data.resize(len, 0);
+            let bytes = assemble(&[ihdr.clone(), (*b"iCCP", data), idat.clone(), iend.clone()]);
+            assert_eq!(decode(&bytes).is_some(), taken, "iCCP of {len} bytes");
+        }
         // Other colour types, depths and interlacing: declined.
         for (byte, value) in [(8, 16u8), (9, 4), (9, 2), (12, 1)] {
             let mut header = ihdr.clone();
@@ -737,10 +786,23 @@ mod tests {
         );
     }
 
+    /// Whether the crate refuses a file for these chunks before the data: the first `cICP` of
+    /// the right length (4 bytes) has a full-range flag above 1 or matrix coefficients other than
+    /// 0, which `StreamingDecoder::parse_cicp` reports as an I/O error, not as a benign one.
+    /// OpenCV reads such files (fixture `png_read/gray8_malformed_ancillary_23x41.png`), and so
+    /// does this reader.
+    fn crate_refuses_cicp(before: &[([u8; 4], Vec<u8>)]) -> bool {
+        before
+            .iter()
+            .find(|(k, d)| k == b"cICP" && d.len() == 4)
+            .is_some_and(|(_, d)| d[2] != 0 || d[3] > 1)
+    }
+
     #[test]
     fn random_ancillary_chunks_give_the_crates_image_or_are_declined() {
-        // Chunks the crate parses (with random, mostly malformed contents), unknown ancillary
-        // ones and the excluded kinds, 0–3 of them before and after the data: wherever this
+        // Chunks the crate parses (with random, mostly malformed contents; the compressed kinds
+        // half of the time well formed), unknown ancillary ones and the excluded kinds, 0–3 of
+        // them before and after the data: wherever this
         // reader takes the file, the crate reads the same image, and it takes every file
         // whose chunks are all inert.
         let (w, h) = (37u32, 9u32);
@@ -760,14 +822,27 @@ mod tests {
             state % n
         };
         let (mut taken, mut declined) = (0, 0);
-        for _ in 0..400 {
+        for _ in 0..600 {
             let mut before = Vec::new();
             let mut after = Vec::new();
             let mut inert = true;
             for _ in 0..next(4) {
                 let kind = *kinds[next(kinds.len() as u64) as usize];
                 let len = next(40) as usize;
-                let data: Vec<u8> = (0..len).map(|_| next(256) as u8).collect();
+                let mut data: Vec<u8> = (0..len).map(|_| next(256) as u8).collect();
+                // Half of the compressed kinds well formed: a keyword, the fields before the
+                // compressed part, a zlib stream of the random bytes.
+                if next(2) == 0 {
+                    let head: &[u8] = match &kind {
+                        b"iCCP" => b"icc\0\0",
+                        b"zTXt" => b"Comment\0\0",
+                        b"iTXt" => b"Comment\0\x01\0en\0\0",
+                        _ => b"",
+                    };
+                    if !head.is_empty() {
+                        data = [head.to_vec(), fdeflate::compress_to_vec(&data)].concat();
+                    }
+                }
                 inert &= is_inert_ancillary(&kind);
                 if next(2) == 0 {
                     before.push((kind, data));
@@ -775,6 +850,7 @@ mod tests {
                     after.push((kind, data));
                 }
             }
+            let refused_by_crate = crate_refuses_cicp(&before);
             let mut all = vec![ihdr.clone()];
             all.extend(before);
             all.push(idat.clone());
@@ -784,7 +860,8 @@ mod tests {
             match decode(&bytes) {
                 Some(img) => {
                     taken += 1;
-                    assert_eq!(Some(img.into_raw()), crate_read(&bytes), "{all:?}");
+                    let expected = (!refused_by_crate).then(|| img.into_raw());
+                    assert_eq!(expected, crate_read(&bytes), "{all:?}");
                 }
                 None => {
                     declined += 1;

@@ -120,6 +120,24 @@ def png_bytes(samples, colour_type, bit_depth, palette=None, trns=None, gama=Non
     return out
 
 
+def icc_gray_profile():
+    """A small ICC v2 monochrome display profile (header, a D50 white point and a gray tone
+    curve of gamma 2.2), what a colour-managed editor embeds in a gray PNG."""
+    tags = [(b"wtpt", b"XYZ \x00\x00\x00\x00" + struct.pack(">3i", 63190, 65536, 54061)),
+            (b"kTRC", b"curv\x00\x00\x00\x00" + struct.pack(">IH", 1, 563) + b"\x00\x00")]
+    offset = 128 + 4 + 12 * len(tags)
+    table, data = struct.pack(">I", len(tags)), b""
+    for sig, body in tags:
+        table += sig + struct.pack(">II", offset + len(data), len(body))
+        data += body + b"\x00" * (-len(body) % 4)
+    size = offset + len(data)
+    header = bytearray(128)
+    struct.pack_into(">I4sI4s4s4s", header, 0, size, b"lcms", 0x02100000, b"mntr", b"GRAY", b"XYZ ")
+    header[36:40] = b"acsp"
+    struct.pack_into(">3i", header, 68, 63190, 65536, 54061)
+    return bytes(header) + table + data
+
+
 def parse_png(data):
     """What a PNG file says: colour type, bit depth, interlace and the chunks in order."""
     assert data[:8] == SIGNATURE

@@ -22,6 +22,7 @@ import json
 import os
 import shutil
 import sys
+import zlib
 
 import cv2
 import numpy as np
@@ -630,6 +631,24 @@ def png_cases():
                                        (b"bKGD", bytes.fromhex("00c8")), (b"tIME", bytes.fromhex("07ea060e091f1b")),
                                        (b"tEXt", text), (b"prVt", b"\x01\x02\x03")],
                           after_idat=[(b"tEXt", b"Comment\x00after the data"), (b"tIME", bytes.fromhex("07ea0c190a0000"))]))
+    # compressed chunks (Photoshop and colour-managed GIMP write an iCCP profile; zTXt and iTXt
+    # carry text), well formed, and malformed ones that libpng reports as benign errors (a
+    # profile that does not inflate, an invalid cICP, which the png crate refuses but OpenCV
+    # reads, text with an unknown compression method or bad UTF-8); seamark reads both directly
+    add("gray8_iccp_text_23x41", "gray, an iCCP gray profile, zTXt and iTXt (compressed) before the data, zTXt and iTXt after it",
+        pngfile.png_bytes(g8, 0, 8,
+                          before_plte=[(b"iCCP", b"Gray Gamma 2.2\x00\x00" + zlib.compress(pngfile.icc_gray_profile())),
+                                       (b"zTXt", b"Comment\x00\x00" + zlib.compress(b"seamark oracle " * 20)),
+                                       (b"iTXt", b"Description\x00\x01\x00en\x00Beschreibung\x00" + zlib.compress("Kamera, trübes Wasser".encode()))],
+                          after_idat=[(b"zTXt", b"Comment\x00\x00" + zlib.compress(b"after the data")),
+                                      (b"iTXt", b"Comment\x00\x00\x00\x00\x00after the data")]))
+    add("gray8_malformed_ancillary_23x41", "gray; an iCCP that does not inflate, an invalid cICP (matrix 1, range flag 5), zTXt of compression method 1, iTXt with bad UTF-8; a second iCCP after the data",
+        pngfile.png_bytes(g8, 0, 8,
+                          before_plte=[(b"iCCP", b"broken\x00\x00\x78\x9c\xff\xff\xff"),
+                                       (b"cICP", bytes([1, 13, 1, 5])),
+                                       (b"zTXt", b"Comment\x00\x01" + zlib.compress(b"method 1")),
+                                       (b"iTXt", b"Comment\x00\x00\x00\x00\x00\xff\xfe\xfd")],
+                          after_idat=[(b"iCCP", b"late\x00\x00" + zlib.compress(pngfile.icc_gray_profile()))]))
     add("gray8_phys_1920x8", "gray noise, pHYs (what ffmpeg writes), the five filter types by turns", pngfile.png_bytes(
         r.integers(0, 256, (8, 1920), dtype=np.uint16), 0, 8, filter_base=1,
         before_plte=[(b"pHYs", bytes.fromhex("000000010000000100"))]))
