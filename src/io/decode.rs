@@ -390,8 +390,12 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
         Format::Bmp => image::ImageFormat::Bmp,
         _ => image::ImageFormat::Pnm,
     };
-    let img = image::load_from_memory_with_format(bytes, f)
-        .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?;
+    let img = if format == Format::Png {
+        crate::io::png_cicp::load_png(bytes)
+    } else {
+        image::load_from_memory_with_format(bytes, f)
+    }
+    .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?;
     Ok(match (read, img) {
         // Gray stays gray in both reads: the decoded buffer is the result (no frame-sized copy).
         (_, image::DynamicImage::ImageLuma8(g)) => g,

@@ -33,8 +33,8 @@ const GAMMA_THRESHOLD: i64 = 5_000;
 /// Decodes a PNG to libpng's gray.
 pub fn decode(bytes: &[u8]) -> Result<GrayImage, Error> {
     let gamma = file_gamma(bytes);
-    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
-        .map_err(|e| Error::Decode(format!("PNG: {e}")))?;
+    let img =
+        crate::io::png_cicp::load_png(bytes).map_err(|e| Error::Decode(format!("PNG: {e}")))?;
     // An 8-bit gray file is the result itself (no frame-sized copy).
     let img = match img {
         DynamicImage::ImageLuma8(g) => return Ok(g),

@@ -86,7 +86,7 @@ fn chunk(bytes: &[u8], pos: usize) -> Option<([u8; 4], &[u8], usize)> {
 /// The image of a plain 8-bit gray PNG, or `None` for any file this reader does not take (see
 /// the module's documentation); never a different image than the `png` crate's (which refuses
 /// one kind of file that this reader and OpenCV read: a malformed `cICP` chunk before the data,
-/// see the tests' `crate_refuses_cicp`).
+/// see [`png_cicp`](super::png_cicp), where the crate's path reads such files too).
 pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
     if bytes.get(..8)? != SIGNATURE {
         return None;
@@ -373,6 +373,7 @@ fn unfilter_sub_sse2(sse2: pulp::core_arch::x86::Sse2, raw: &[u8], out: &mut [u8
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::png_cicp::crate_refuses_cicp;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::{ExtendedColorType, ImageEncoder};
 
@@ -710,11 +711,11 @@ mod tests {
         );
         let img = decode(&assemble(&[ihdr.clone(), big, idat.clone(), iend.clone()]));
         assert_eq!(img.map(|i| i.into_raw()), Some(pixels.clone()));
-        // A malformed cICP before the data: the crate refuses the file, OpenCV reads it (the
-        // fixture named in `crate_refuses_cicp`), and so does this reader.
+        // A malformed cICP before the data: the crate refuses the file, OpenCV reads it
+        // (`io::png_cicp`), and so does this reader.
         let bad_cicp = (*b"cICP", vec![1, 13, 1, 5]);
-        assert!(crate_refuses_cicp(std::slice::from_ref(&bad_cicp)));
         let bytes = assemble(&[ihdr.clone(), bad_cicp.clone(), idat.clone(), iend.clone()]);
+        assert!(crate_refuses_cicp(&bytes));
         assert!(crate_read(&bytes).is_none());
         assert_eq!(decode(&bytes).map(|i| i.into_raw()), Some(pixels.clone()));
         // After the data the crate ignores it (out of place: a benign error).
@@ -786,18 +787,6 @@ mod tests {
         );
     }
 
-    /// Whether the crate refuses a file for these chunks before the data: the first `cICP` of
-    /// the right length (4 bytes) has a full-range flag above 1 or matrix coefficients other than
-    /// 0, which `StreamingDecoder::parse_cicp` reports as an I/O error, not as a benign one.
-    /// OpenCV reads such files (fixture `png_read/gray8_malformed_ancillary_23x41.png`), and so
-    /// does this reader.
-    fn crate_refuses_cicp(before: &[([u8; 4], Vec<u8>)]) -> bool {
-        before
-            .iter()
-            .find(|(k, d)| k == b"cICP" && d.len() == 4)
-            .is_some_and(|(_, d)| d[2] != 0 || d[3] > 1)
-    }
-
     #[test]
     fn random_ancillary_chunks_give_the_crates_image_or_are_declined() {
         // Chunks the crate parses (with random, mostly malformed contents; the compressed kinds
@@ -850,13 +839,13 @@ mod tests {
                     after.push((kind, data));
                 }
             }
-            let refused_by_crate = crate_refuses_cicp(&before);
             let mut all = vec![ihdr.clone()];
             all.extend(before);
             all.push(idat.clone());
             all.extend(after);
             all.push(iend.clone());
             let bytes = assemble(&all);
+            let refused_by_crate = crate_refuses_cicp(&bytes);
             match decode(&bytes) {
                 Some(img) => {
                     taken += 1;

@@ -621,6 +621,13 @@ def png_cases():
     add("rgb8_phys_time_33x31", "random RGB, pHYs and tIME", pngfile.png_bytes(
         rand_odd, 2, 8, before_plte=[(b"pHYs", bytes.fromhex("00000b1300000b1301")),
                                      (b"tIME", bytes.fromhex("07ea060e091f1b"))]))
+    # cICP (PNG third edition): no pixel of OpenCV's reads changes; a malformed one (matrix 1,
+    # range flag 5) is a benign error to libpng, but the png crate refuses the file, so seamark
+    # reads it again without the chunk (io::png_cicp)
+    add("rgb8_cicp_64x64", "random RGB, cICP (BT.709 primaries, sRGB transfer, full range)", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"cICP", bytes([1, 13, 0, 1]))]))
+    add("rgb8_cicp_malformed_64x64", "random RGB, a malformed cICP (matrix 1, range flag 5)", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"cICP", bytes([1, 13, 1, 5]))]))
     # what other writers put into 8-bit gray files (ffmpeg and GIMP: pHYs; ImageMagick: gAMA,
     # cHRM, bKGD, tIME, tEXt), before and after the data; seamark reads these directly
     # (io::png_gray8), so OpenCV's read of them is the golden of that reader too
