@@ -75,14 +75,28 @@ fn significant(g: i64) -> bool {
     !(FP_1 - GAMMA_THRESHOLD..=FP_1 + GAMMA_THRESHOLD).contains(&g)
 }
 
-/// `png_reciprocal`: 1/g in libpng's fixed point, rounded.
+/// `png_reciprocal`: 1/g in libpng's fixed point, rounded; 0 (libpng's overflow value) when that
+/// does not fit 32 bits (a file gamma below 5, and 1/0).
 fn reciprocal(g: i64) -> i64 {
-    (1e10 / g as f64 + 0.5).floor() as i64
+    let r = (1e10 / g as f64 + 0.5).floor();
+    if (-2_147_483_648.0..=2_147_483_647.0).contains(&r) {
+        r as i64
+    } else {
+        0
+    }
 }
 
-/// The file gamma libpng sees: `sRGB` implies 45 455 (1/2.2); otherwise a valid `gAMA`
-/// (16 ≤ g ≤ 625 000 000, png_colorspace_set_gamma's range). Chunks after the first IDAT do
-/// not count.
+/// The file gamma libpng (under OpenCV 4.14) sees, from the chunks before `PLTE` and the first
+/// `IDAT` (later ones are out of place and ignored):
+///
+/// * a valid `sRGB` (one byte, rendering intent 0–3) means 45 455 (1/2.2), whatever `gAMA` says
+///   and wherever it stands; an invalid one is ignored and does not hide a later valid one;
+/// * otherwise the first `gAMA` of four bytes whose value fits 31 bits; later ones are
+///   duplicates and ignored, even when the first is 0, which then means no gamma (a value of
+///   2³¹ or more is an invalid chunk, ignored as if absent).
+///
+/// Found with the oracle's reads of such files (`png_read/rgb8_gama*`, `rgb8_srgb*` fixtures);
+/// the range 16–625 000 000 of older libpng's `png_colorspace_set_gamma` does not apply.
 fn file_gamma(bytes: &[u8]) -> Option<i64> {
     let mut pos = 8;
     let (mut gama, mut srgb) = (None, false);
@@ -91,19 +105,23 @@ fn file_gamma(bytes: &[u8]) -> Option<i64> {
         let kind = &head[4..8];
         let body = bytes.get(pos + 8..pos + 8 + len)?;
         match kind {
-            b"IDAT" | b"IEND" => break,
-            b"gAMA" if len == 4 => {
-                let g = i64::from(u32::from_be_bytes([body[0], body[1], body[2], body[3]]));
-                if (16..=625_000_000).contains(&g) {
-                    gama = Some(g);
+            b"PLTE" | b"IDAT" | b"IEND" => break,
+            b"gAMA" if len == 4 && gama.is_none() => {
+                let g = u32::from_be_bytes([body[0], body[1], body[2], body[3]]);
+                if g <= i32::MAX as u32 {
+                    gama = Some(i64::from(g));
                 }
             }
-            b"sRGB" if len == 1 => srgb = true,
+            b"sRGB" if len == 1 && body[0] < 4 => srgb = true,
             _ => {}
         }
         pos += 12 + len;
     }
-    if srgb { Some(45_455) } else { gama }
+    if srgb {
+        Some(45_455)
+    } else {
+        gama.filter(|&g| g > 0)
+    }
 }
 
 /// The tables `png_build_gamma_table` makes for `rgb_to_gray` with the screen gamma defaulted to

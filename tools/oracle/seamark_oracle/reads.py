@@ -600,6 +600,29 @@ def png_cases():
     add("pal8_gama45455_35x27", "palette, gAMA 45455", pngfile.png_bytes(
         r.integers(0, 256, (27, 35), dtype=np.uint16), 3, 8, palette=pal256, gama=45455))
     add("gray8_gama45455_23x41", "gray, gAMA 45455", pngfile.png_bytes(g8, 0, 8, gama=45455))
+    # which gAMA / sRGB libpng (under OpenCV 4.14) takes: the first gAMA of four bytes whose value
+    # fits 31 bits (0 then means none), a valid sRGB (intent 0-3) over any gAMA, nothing after PLTE
+    be32 = lambda v: int(v).to_bytes(4, "big")
+    rq = np.random.default_rng(20261225)  # its own generator: the fixtures after these stay as they were
+    for v in (1, 2**31 - 1):
+        add(f"rgb8_gama{v}_64x64", f"random RGB, gAMA {v} (an extreme gamma)", pngfile.png_bytes(
+            rand64, 2, 8, before_plte=[(b"gAMA", be32(v))]))
+    add("rgb16_gama1_64x64", "random 16-bit RGB, gAMA 1", pngfile.png_bytes(
+        rand16, 2, 16, before_plte=[(b"gAMA", be32(1))]))
+    add("rgb8_gama0_then_45455_64x64", "random RGB, gAMA 0 then gAMA 45455 (a duplicate: no gamma)", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"gAMA", be32(0)), (b"gAMA", be32(45455))]))
+    add("rgb8_gama200000_then_45455_64x64", "random RGB, gAMA 200000 then gAMA 45455 (the first counts)", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"gAMA", be32(200000)), (b"gAMA", be32(45455))]))
+    add("rgb8_gama2p31_then_45455_64x64", "random RGB, gAMA 2^31 (invalid) then gAMA 45455", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"gAMA", be32(2**31)), (b"gAMA", be32(45455))]))
+    add("rgb8_srgb9_gama200000_64x64", "random RGB, sRGB of intent 9 (invalid), gAMA 200000", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"sRGB", b"\x09"), (b"gAMA", be32(200000))]))
+    add("rgb8_srgb9_then_srgb0_64x64", "random RGB, sRGB of intent 9 then a valid sRGB", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[(b"sRGB", b"\x09"), (b"sRGB", b"\x00")]))
+    add("pal8_srgb_after_plte_35x27", "palette, sRGB after PLTE (out of place)", pngfile.png_bytes(
+        rq.integers(0, 256, (27, 35), dtype=np.uint16), 3, 8, palette=pal256, after_plte=[(b"sRGB", b"\x00")]))
+    add("pal8_gama_after_plte_35x27", "palette, gAMA 45455 after PLTE (out of place)", pngfile.png_bytes(
+        rq.integers(0, 256, (27, 35), dtype=np.uint16), 3, 8, palette=pal256, after_plte=[(b"gAMA", be32(45455))]))
     add("rgb8_srgb_64x64", "random RGB, sRGB (perceptual), no gAMA", pngfile.png_bytes(rand64, 2, 8, srgb=0))
     add("rgb8_srgb_gama_64x64", "random RGB, sRGB + gAMA 45455", pngfile.png_bytes(rand64, 2, 8, srgb=0, gama=45455))
     chrm = (31270, 32900, 64000, 33000, 30000, 60000, 15000, 6000)  # sRGB primaries, D65
