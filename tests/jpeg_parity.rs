@@ -290,7 +290,7 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
 fn png_reads_are_byte_identical_both_ways() {
     let g: PngGolden = common::read_golden("png_read.json");
     let compared = assert_all_identical(&g.cases);
-    assert!(compared >= 176, "only {compared} reads compared");
+    assert!(compared >= 184, "only {compared} reads compared");
 }
 
 /// The other fixtures (PNG, BMP, TIFF, PNM) under `IMREAD_GRAYSCALE`: golden/gray.json records

@@ -391,7 +391,7 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
         _ => image::ImageFormat::Pnm,
     };
     let img = if format == Format::Png {
-        crate::io::png_cicp::load_png(bytes)
+        crate::io::png_benign::load_png(bytes)
     } else {
         image::load_from_memory_with_format(bytes, f)
     }

@@ -10,7 +10,7 @@ pub mod decode;
 pub mod filestorage;
 pub mod jpeg;
 pub mod limits;
-mod png_cicp;
+mod png_benign;
 pub mod png_gray;
 mod png_gray8;
 pub mod y4m;

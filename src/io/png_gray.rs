@@ -34,7 +34,7 @@ const GAMMA_THRESHOLD: i64 = 5_000;
 pub fn decode(bytes: &[u8]) -> Result<GrayImage, Error> {
     let gamma = file_gamma(bytes);
     let img =
-        crate::io::png_cicp::load_png(bytes).map_err(|e| Error::Decode(format!("PNG: {e}")))?;
+        crate::io::png_benign::load_png(bytes).map_err(|e| Error::Decode(format!("PNG: {e}")))?;
     // An 8-bit gray file is the result itself (no frame-sized copy).
     let img = match img {
         DynamicImage::ImageLuma8(g) => return Ok(g),

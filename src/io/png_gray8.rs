@@ -86,7 +86,7 @@ fn chunk(bytes: &[u8], pos: usize) -> Option<([u8; 4], &[u8], usize)> {
 /// The image of a plain 8-bit gray PNG, or `None` for any file this reader does not take (see
 /// the module's documentation); never a different image than the `png` crate's (which refuses
 /// one kind of file that this reader and OpenCV read: a malformed `cICP` chunk before the data,
-/// see [`png_cicp`](super::png_cicp), where the crate's path reads such files too).
+/// see [`png_benign`](super::png_benign), where the crate's path reads such files too).
 pub(crate) fn decode(bytes: &[u8]) -> Option<GrayImage> {
     if bytes.get(..8)? != SIGNATURE {
         return None;
@@ -373,7 +373,7 @@ fn unfilter_sub_sse2(sse2: pulp::core_arch::x86::Sse2, raw: &[u8], out: &mut [u8
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::png_cicp::crate_refuses_cicp;
+    use crate::io::png_benign::crate_refuses_cicp;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::{ExtendedColorType, ImageEncoder};
 
@@ -712,7 +712,7 @@ mod tests {
         let img = decode(&assemble(&[ihdr.clone(), big, idat.clone(), iend.clone()]));
         assert_eq!(img.map(|i| i.into_raw()), Some(pixels.clone()));
         // A malformed cICP before the data: the crate refuses the file, OpenCV reads it
-        // (`io::png_cicp`), and so does this reader.
+        // (`io::png_benign`), and so does this reader.
         let bad_cicp = (*b"cICP", vec![1, 13, 1, 5]);
         let bytes = assemble(&[ihdr.clone(), bad_cicp.clone(), idat.clone(), iend.clone()]);
         assert!(crate_refuses_cicp(&bytes));

@@ -651,6 +651,19 @@ def png_cases():
         rand64, 2, 8, before_plte=[(b"cICP", bytes([1, 13, 0, 1]))]))
     add("rgb8_cicp_malformed_64x64", "random RGB, a malformed cICP (matrix 1, range flag 5)", pngfile.png_bytes(
         rand64, 2, 8, before_plte=[(b"cICP", bytes([1, 13, 1, 5]))]))
+    # animations (APNG) the png crate finds inconsistent: imread reads the default image (IDAT);
+    # seamark reads such files again without the animation chunks (io::png_benign)
+    fctl = lambda seq, w, h, dispose=0: (b"fcTL", b"".join(int(v).to_bytes(4, "big") for v in (seq, w, h, 0, 0))
+                                         + bytes([0, 1, 0, 10, dispose, 0]))
+    actl = (b"acTL", (1).to_bytes(4, "big") + bytes(4))
+    add("rgb8_apng_seq1_64x64", "random RGB, acTL and an fcTL numbered 1 (out of sequence) before the data", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[actl, fctl(1, 64, 64)]))
+    add("rgb8_apng_small_frame_64x64", "random RGB, acTL and a first frame of 63x64 (not the image's size)", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[actl, fctl(0, 63, 64)]))
+    add("rgb8_apng_small_frame_dispose2_64x64", "random RGB, acTL and a first frame of 64x60 that disposes to the previous", pngfile.png_bytes(
+        rand64, 2, 8, before_plte=[actl, fctl(0, 64, 60, dispose=2)]))
+    add("gray8_apng_seq3_23x41", "random gray, an fcTL numbered 3 and no acTL", pngfile.png_bytes(
+        g8, 0, 8, before_plte=[fctl(3, 23, 41)]))
     # what other writers put into 8-bit gray files (ffmpeg and GIMP: pHYs; ImageMagick: gAMA,
     # cHRM, bKGD, tIME, tEXt), before and after the data; seamark reads these directly
     # (io::png_gray8), so OpenCV's read of them is the golden of that reader too

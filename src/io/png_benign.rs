@@ -1,29 +1,49 @@
-//! The one kind of PNG file that the `png` crate refuses and libpng (under OpenCV's `imread`)
-//! reads: a malformed `cICP` chunk before the image data.
+//! PNG files that the `png` crate refuses and libpng (under OpenCV's `imread`) reads, for chunks
+//! that libpng treats as benign errors or leaves to the animation reader:
 //!
-//! `cICP` (coding-independent code points, PNG third edition) holds four bytes: colour
-//! primaries, transfer function, matrix coefficients (0 for RGB, the only model PNG has) and a
-//! full-range flag (0 or 1). The crate's `StreamingDecoder::parse_cicp` reports other matrix
-//! coefficients or flags as an I/O error, which fails the whole read, where it treats every
-//! other malformed ancillary chunk as benign. libpng reports it as a benign error (a warning)
-//! and reads the pixels, and no `cICP` changes a pixel of OpenCV's reads (the oracle fixtures
-//! `png_read/gray8_malformed_ancillary_23x41.png`, `rgb8_cicp_malformed_64x64.png`,
-//! `rgb8_cicp_64x64.png`). So a file the crate refuses for that reason is read again without
-//! its `cICP` chunks; no other file is changed or copied.
+//! * a malformed `cICP` chunk before the image data. `cICP` (coding-independent code points,
+//!   PNG third edition) holds four bytes: colour primaries, transfer function, matrix
+//!   coefficients (0 for RGB, the only model PNG has) and a full-range flag (0 or 1). The
+//!   crate's `StreamingDecoder::parse_cicp` reports other matrix coefficients or flags as an
+//!   I/O error, which fails the whole read, where it treats every other malformed ancillary
+//!   chunk as benign; libpng reports a benign error (a warning) and reads the pixels;
+//! * an animation (APNG: `acTL`, `fcTL`, `fdAT`) that the crate finds inconsistent: a frame
+//!   control chunk out of sequence, a first frame not the image's size, a later frame's data
+//!   that does not decode. `imread` reads the default image, the `IDAT` data, whatever the
+//!   frames say.
+//!
+//! No `cICP` and no animation chunk changes a pixel of OpenCV's reads of the default image (the
+//! oracle fixtures `png_read/gray8_malformed_ancillary_23x41.png`, `rgb8_cicp_malformed_64x64.png`,
+//! `rgb8_cicp_64x64.png`, `rgb8_apng_*`). So a file the crate refuses and that has such chunks is
+//! read again without them; no other file is changed or copied. (OpenCV 4.14's own chunk walk
+//! refuses a few files that seamark reads: an `acTL` of other than eight bytes or of no frames,
+//! an `fcTL` with a dispose operation above 2, a `bKGD` of other than 1, 2 or 6 bytes before the
+//! data.)
 
-/// `image::load_from_memory_with_format(bytes, Png)`, and when that fails on a malformed `cICP`
-/// chunk ([`crate_refuses_cicp`]), the same read of the file without its `cICP` chunks.
+/// Chunks left out of the second read.
+const LEFT_OUT: [&[u8; 4]; 4] = [b"cICP", b"acTL", b"fcTL", b"fdAT"];
+
+/// `image::load_from_memory_with_format(bytes, Png)`, and when that fails on a file with a
+/// malformed `cICP` chunk ([`crate_refuses_cicp`]) or with animation chunks, the same read of
+/// the file without its `cICP`, `acTL`, `fcTL` and `fdAT` chunks (the crate's first error when
+/// that fails too).
 pub(crate) fn load_png(bytes: &[u8]) -> image::ImageResult<image::DynamicImage> {
     let first = image::load_from_memory_with_format(bytes, image::ImageFormat::Png);
     match first {
-        Err(e) if crate_refuses_cicp(bytes) => match without_cicp(bytes) {
-            Some(stripped) => {
-                image::load_from_memory_with_format(&stripped, image::ImageFormat::Png)
+        Err(e) if crate_refuses_cicp(bytes) || has_animation_chunks(bytes) => {
+            match without_left_out(bytes) {
+                Some(stripped) => {
+                    image::load_from_memory_with_format(&stripped, image::ImageFormat::Png)
+                }
+                None => Err(e),
             }
-            None => Err(e),
-        },
+        }
         other => other,
     }
+}
+
+fn is_png(bytes: &[u8]) -> bool {
+    bytes.get(..8) == Some(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1A, b'\n'][..])
 }
 
 /// The chunks of a PNG file after its signature: `(type, data, crc right)`, up to the first
@@ -49,7 +69,7 @@ fn chunks(bytes: &[u8]) -> impl Iterator<Item = ([u8; 4], &[u8], bool)> + '_ {
 /// the CRC right: it skips other lengths and wrong CRCs; before `PLTE` and `IDAT`, after which it
 /// ignores them as misplaced) has matrix coefficients other than 0 or a range flag above 1.
 pub(crate) fn crate_refuses_cicp(bytes: &[u8]) -> bool {
-    if bytes.get(..8) != Some(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1A, b'\n'][..]) {
+    if !is_png(bytes) {
         return false;
     }
     for (kind, data, crc_right) in chunks(bytes) {
@@ -62,15 +82,20 @@ pub(crate) fn crate_refuses_cicp(bytes: &[u8]) -> bool {
     false
 }
 
-/// The file with every `cICP` chunk left out (`None` when its chunks do not reach `IEND`, the
-/// end of the file).
-fn without_cicp(bytes: &[u8]) -> Option<Vec<u8>> {
+/// Whether the file has an `acTL`, `fcTL` or `fdAT` chunk.
+fn has_animation_chunks(bytes: &[u8]) -> bool {
+    is_png(bytes) && chunks(bytes).any(|(kind, _, _)| LEFT_OUT[1..].contains(&&kind))
+}
+
+/// The file with every chunk of [`LEFT_OUT`] left out (`None` when its chunks do not reach
+/// `IEND`).
+fn without_left_out(bytes: &[u8]) -> Option<Vec<u8>> {
     let mut out = Vec::with_capacity(bytes.len());
     out.extend_from_slice(bytes.get(..8)?);
     let mut pos = 8usize;
     for (kind, data, _) in chunks(bytes) {
         let end = pos + 12 + data.len();
-        if &kind != b"cICP" {
+        if !LEFT_OUT.contains(&&kind) {
             out.extend_from_slice(&bytes[pos..end]);
         }
         pos = end;
@@ -123,6 +148,39 @@ mod tests {
         img.into_rgb8().into_raw()
     }
 
+    /// An `fcTL` chunk: sequence number, frame size and offset, delay, dispose and blend.
+    fn fctl(seq: u32, w: u32, h: u32, dispose: u8) -> Vec<u8> {
+        let mut d = Vec::new();
+        for v in [seq, w, h, 0, 0] {
+            d.extend_from_slice(&v.to_be_bytes());
+        }
+        d.extend_from_slice(&[0, 1, 0, 10, dispose, 0]);
+        chunk(b"fcTL", &d)
+    }
+
+    #[test]
+    fn inconsistent_animations_give_the_default_image() {
+        let actl = |frames: u32| chunk(b"acTL", &[frames.to_be_bytes(), [0; 4]].concat());
+        let (file, pixels) = rgb_png(&[actl(1), fctl(0, 5, 3, 0)], &[]);
+        // A consistent one: the crate reads it as it is.
+        assert!(!crate_refuses_cicp(&file) && has_animation_chunks(&file));
+        let direct = image::load_from_memory_with_format(&file, image::ImageFormat::Png);
+        assert_eq!(rgb(direct.unwrap()), pixels);
+        // Out of sequence, a first frame smaller than the image (twice), no acTL: the crate
+        // refuses them; the default image.
+        for (extra, late) in [
+            (vec![actl(1), fctl(1, 5, 3, 0)], vec![]),
+            (vec![actl(1), fctl(0, 4, 3, 0)], vec![]),
+            (vec![actl(1), fctl(0, 5, 2, 2)], vec![]),
+            (vec![fctl(3, 5, 3, 0)], vec![]),
+        ] {
+            let (file, _) = rgb_png(&extra, &late);
+            let direct = image::load_from_memory_with_format(&file, image::ImageFormat::Png);
+            assert!(direct.is_err(), "{extra:?} {late:?}");
+            assert_eq!(rgb(load_png(&file).unwrap()), pixels);
+        }
+    }
+
     #[test]
     fn a_malformed_cicp_is_read_past_and_nothing_else_changes() {
         let bad = chunk(b"cICP", &[1, 13, 1, 5]);
@@ -159,7 +217,7 @@ mod tests {
         file[idat_at + 6] ^= 0xFF;
         assert!(load_png(&file).is_err());
         file.truncate(file.len() - 12);
-        assert!(without_cicp(&file).is_none());
+        assert!(without_left_out(&file).is_none());
         assert!(load_png(&file).is_err());
     }
 }
