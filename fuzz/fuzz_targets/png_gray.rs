@@ -2,9 +2,9 @@
 //! `image` crate's. For such files OpenCV's gray read is the stored samples, and so is the
 //! crate's; seamark reads most of them directly (`io::png_gray8`: its own chunk walk and
 //! unfiltering, ancillary chunks skipped) and the rest through the crate. Both must give the
-//! same pixels, and seamark must not read a file the crate refuses, but for the one kind that
-//! OpenCV reads and the crate refuses: a malformed `cICP` chunk before the data (the fixture
-//! `png_read/gray8_malformed_ancillary_23x41.png`).
+//! same pixels, and seamark must not read a file the crate refuses, but for the kinds that
+//! OpenCV reads and the crate refuses (`io::png_benign`): a malformed `cICP` chunk before the
+//! data, animation chunks the crate finds inconsistent.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -36,10 +36,26 @@ fuzz_target!(|data: &[u8]| {
             theirs.into_luma8().as_raw(),
             "pixels differ from the crate's"
         ),
-        Err(_) if malformed_cicp_before_data(data) => {}
+        Err(_) if malformed_cicp_before_data(data) || has_animation_chunks(data) => {}
         Err(e) => panic!("seamark read a file the crate refuses: {e}"),
     }
 });
+
+/// Whether the file has an `acTL`, `fcTL` or `fdAT` chunk (up to the first one that does not fit).
+fn has_animation_chunks(data: &[u8]) -> bool {
+    let mut pos = 8;
+    while let Some(head) = data.get(pos..pos + 8) {
+        let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
+        if matches!(&head[4..8], b"acTL" | b"fcTL" | b"fdAT") {
+            return true;
+        }
+        pos = match pos.checked_add(12 + len) {
+            Some(p) => p,
+            None => return false,
+        };
+    }
+    false
+}
 
 /// Whether the first 4-byte `cICP` chunk before the first `IDAT` has a range flag above 1 or
 /// matrix coefficients other than 0 (the crate's `parse_cicp` then fails the whole file).
