@@ -287,6 +287,15 @@ fn other_jpeg_kinds_decode_as_opencv_or_are_refused_clearly() {
 }
 
 #[test]
+fn binary_pgm_and_ppm_reads_are_byte_identical_both_ways() {
+    // Maximum values other than 255 and 65535 (OpenCV keeps the samples as stored), the byte
+    // after the maximum value, trailing bytes: `io::pnm`.
+    let g: PngGolden = common::read_golden("pnm_read.json");
+    let compared = assert_all_identical(&g.cases);
+    assert!(compared >= 28, "only {compared} reads compared");
+}
+
+#[test]
 fn png_reads_are_byte_identical_both_ways() {
     let g: PngGolden = common::read_golden("png_read.json");
     let compared = assert_all_identical(&g.cases);

@@ -390,12 +390,17 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
         Format::Bmp => image::ImageFormat::Bmp,
         _ => image::ImageFormat::Pnm,
     };
-    let img = if format == Format::Png {
-        crate::io::png_benign::load_png(bytes)
-    } else {
-        image::load_from_memory_with_format(bytes, f)
-    }
-    .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?;
+    // Binary PGM/PPM: OpenCV's samples as stored (`io::pnm`), not the crate's scaled ones.
+    let pnm = (format == Format::Pnm)
+        .then(|| crate::io::pnm::decode(bytes))
+        .flatten();
+    let img = match pnm {
+        Some(read) => read.map_err(Error::Decode)?,
+        None if format == Format::Png => crate::io::png_benign::load_png(bytes)
+            .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?,
+        None => image::load_from_memory_with_format(bytes, f)
+            .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?,
+    };
     Ok(match (read, img) {
         // Gray stays gray in both reads: the decoded buffer is the result (no frame-sized copy).
         (_, image::DynamicImage::ImageLuma8(g)) => g,

@@ -13,6 +13,7 @@ pub mod limits;
 mod png_benign;
 pub mod png_gray;
 mod png_gray8;
+mod pnm;
 pub mod y4m;
 
 /// Which of OpenCV's two reads of an image file to reproduce (see [`decode`]).

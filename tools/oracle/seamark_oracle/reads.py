@@ -33,6 +33,7 @@ from .jpegfile import parse_jpeg
 
 JPEG_DIR = os.path.join(FIXTURES, "images", "jpeg")
 PNG_DIR = os.path.join(FIXTURES, "images", "png_read")
+PNM_DIR = os.path.join(FIXTURES, "images", "pnm_read")
 SMALL = 4096  # reads of images of at most this many pixels are stored whole (hex)
 
 # Photographs the photo-like content is cut from (all Apache-2.0: opencv_contrib's tutorial
@@ -735,9 +736,49 @@ def decoders():
     return out
 
 
+def pnm_cases():
+    """Binary PGM/PPM files OpenCV's PxMDecoder reads differently from the image crate: maximum
+    values other than 255 and 65535 (samples as stored, not scaled), the byte right after the
+    maximum value (a second blank, CR LF, a comment), bytes after the image."""
+    r = np.random.default_rng(20261225)
+    out = []
+    g8 = bytes(int(v) for v in r.integers(0, 256, 13 * 9))
+    rgb8 = bytes(int(v) for v in r.integers(0, 256, 13 * 9 * 3))
+    g16 = b"".join(int(v).to_bytes(2, "big") for v in r.integers(0, 65536, 13 * 9))
+    rgb16 = b"".join(int(v).to_bytes(2, "big") for v in r.integers(0, 65536, 13 * 9 * 3))
+    for mv in (1, 15, 100, 200, 254, 255):
+        out.append((f"gray8_max{mv}_13x9.pgm", f"P5, maximum value {mv}, random bytes (also above it)",
+                    b"P5\n13 9\n%d\n" % mv + g8))
+    out.append(("gray8_two_blanks_13x9.pgm", "P5, two blanks after the maximum value (the second is a sample)",
+                b"P5 13 9 255  " + g8))
+    out.append(("gray8_crlf_13x9.pgm", "P5, CR LF after the maximum value (the LF is a sample)",
+                b"P5\r\n13 9\r\n255\r\n" + g8))
+    out.append(("gray8_comments_trailing_13x9.pgm", "P5, comments between the numbers, bytes after the image",
+                b"P5\n# seamark\n13 9\n#x\n255\n" + g8 + b"trailing"))
+    out.append(("rgb8_max100_13x9.ppm", "P6, maximum value 100", b"P6\n13 9\n100\n" + rgb8))
+    out.append(("rgb8_max255_13x9.ppm", "P6, maximum value 255", b"P6\n13 9\n255\n" + rgb8))
+    out.append(("gray16_max1000_13x9.pgm", "P5, maximum value 1000, random 16-bit samples", b"P5\n13 9\n1000\n" + g16))
+    out.append(("gray16_max65535_13x9.pgm", "P5, maximum value 65535", b"P5\n13 9\n65535\n" + g16))
+    out.append(("rgb16_max4095_13x9.ppm", "P6, maximum value 4095, random 16-bit samples", b"P6\n13 9\n4095\n" + rgb16))
+    return out
+
+
+def export_pnm():
+    records = []
+    for name, note, data in pnm_cases():
+        path = os.path.join(PNM_DIR, name)
+        write_bytes(path, data)
+        rec = {"name": name, "file": rel(path), "content": note, "writer": "oracle",
+               "file_bytes": len(data), "file_sha256": sha256(data)}
+        rec.update(reads(path))
+        assert rec["gray"] is not None and rec["color_gray"] is not None, name
+        records.append(rec)
+    return records
+
+
 def export():
     cv2.setNumThreads(1)
-    for d in (JPEG_DIR, PNG_DIR):  # this stage's folders: nothing stale stays
+    for d in (JPEG_DIR, PNG_DIR, PNM_DIR):  # this stage's folders: nothing stale stays
         shutil.rmtree(d, ignore_errors=True)
     cases = export_jpeg()
     fixtures = fixture_jpegs()
@@ -765,8 +806,18 @@ def export():
         "licence": LICENCE,
         "cases": pngs,
     })
+    pnms = export_pnm()
+    write_json(os.path.join(GOLDEN, "pnm_read.json"), {
+        "opencv": cv2.__version__,
+        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
+                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
+                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
+        "small": SMALL,
+        "licence": LICENCE,
+        "cases": pnms,
+    })
     n, missing, differ = png_fixture_coverage()
     total = sum(r["file_bytes"] for r in cases)
     print(f"oracle: reads: {len(cases)} JPEGs ({total} bytes), {len(fixtures)} fixture JPEGs, "
-          f"{len(unsupported)} unsupported, {len(pngs)} PNGs; gray.json covers IMREAD_GRAYSCALE of "
+          f"{len(unsupported)} unsupported, {len(pngs)} PNGs, {len(pnms)} PGM/PPMs; gray.json covers IMREAD_GRAYSCALE of "
           f"{n - len(missing)} of {n} PNG fixtures ({len(differ)} differ from cvtColor)", file=sys.stderr)
