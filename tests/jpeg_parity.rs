@@ -296,6 +296,15 @@ fn binary_pgm_and_ppm_reads_are_byte_identical_both_ways() {
 }
 
 #[test]
+fn bmp_layouts_read_byte_identical_both_ways() {
+    // 16-bit RGB555/565 (OpenCV shifts the stored bits up: `io::bmp16`), 32-bit with an alpha
+    // mask (its gray read truncates), palettes.
+    let g: PngGolden = common::read_golden("bmp_read.json");
+    let compared = assert_all_identical(&g.cases);
+    assert!(compared >= 20, "only {compared} reads compared");
+}
+
+#[test]
 fn png_reads_are_byte_identical_both_ways() {
     let g: PngGolden = common::read_golden("png_read.json");
     let compared = assert_all_identical(&g.cases);

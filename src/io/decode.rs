@@ -401,11 +401,36 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
         None => image::load_from_memory_with_format(bytes, f)
             .map_err(|e| Error::Decode(format!("{}: {e}", format.name())))?,
     };
+    let mut img = img;
+    if format == Format::Bmp {
+        // 16-bit samples as OpenCV expands them (`io::bmp16`), not scaled.
+        crate::io::bmp16::to_opencv_samples(bytes, &mut img);
+    }
+    if format == Format::Bmp
+        && read == Read::Grayscale
+        && let image::DynamicImage::ImageRgba8(bgra) = &img
+    {
+        return Ok(bmp_alpha_gray(bgra));
+    }
     Ok(match (read, img) {
         // Gray stays gray in both reads: the decoded buffer is the result (no frame-sized copy).
         (_, image::DynamicImage::ImageLuma8(g)) => g,
         (Read::Color, img) => to_gray(&img),
         (Read::Grayscale, img) => icv_gray(&img),
+    })
+}
+
+/// OpenCV 4.14's gray read of a BMP with an alpha channel (a `BI_BITFIELDS` header with an
+/// alpha mask): the weights of [`icv_gray`] without its rounding, `(b·cB + g·cG + r·cR) >> 14`
+/// (found with the oracle's reads: every pixel of `bmp_read/bgra32_v4_13x5.bmp` is the truncated
+/// sum, where the same pixels without the alpha mask are rounded).
+fn bmp_alpha_gray(img: &image::RgbaImage) -> GrayImage {
+    const CR: u32 = 4899;
+    const CG: u32 = 9617;
+    const CB: u32 = (1 << 14) - CR - CG;
+    GrayImage::from_fn(img.width(), img.height(), |x, y| {
+        let [r, g, b, _] = img.get_pixel(x, y).0.map(u32::from);
+        image::Luma([((b * CB + g * CG + r * CR) >> 14) as u8])
     })
 }
 

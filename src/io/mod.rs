@@ -6,6 +6,7 @@
 //! depends on them only for drawing.
 
 pub mod annotate;
+mod bmp16;
 pub mod decode;
 pub mod filestorage;
 pub mod jpeg;

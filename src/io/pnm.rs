@@ -9,7 +9,7 @@
 //! * a maximum value of 0, or fewer data bytes than the image needs, is refused; bytes after
 //!   the image are ignored.
 //!
-//! Found with the oracle's reads of such files (fixtures `png_read/`'s neighbours
+//! Found with the oracle's reads of such files (fixtures
 //! `pnm_read/*.pgm`, `*.ppm`). The header's three numbers are decimal tokens separated by
 //! blanks and `#` comments (to the end of the line). ASCII files (`P1`–`P3`), `P4` and PAM stay
 //! with the crate.

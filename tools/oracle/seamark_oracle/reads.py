@@ -27,13 +27,14 @@ import zlib
 import cv2
 import numpy as np
 
-from . import jpegwrite, pngfile
+from . import bmpfile, jpegwrite, pngfile
 from .common import FIXTURES, GOLDEN, ROOT, rel, sha256, write_bytes, write_json
 from .jpegfile import parse_jpeg
 
 JPEG_DIR = os.path.join(FIXTURES, "images", "jpeg")
 PNG_DIR = os.path.join(FIXTURES, "images", "png_read")
 PNM_DIR = os.path.join(FIXTURES, "images", "pnm_read")
+BMP_DIR = os.path.join(FIXTURES, "images", "bmp_read")
 SMALL = 4096  # reads of images of at most this many pixels are stored whole (hex)
 
 # Photographs the photo-like content is cut from (all Apache-2.0: opencv_contrib's tutorial
@@ -763,6 +764,45 @@ def pnm_cases():
     return out
 
 
+def bmp_cases():
+    """BMP layouts cv2.imwrite does not write: 16-bit RGB555 / RGB565 (OpenCV shifts the stored
+    bits up, the image crate scales them), 32-bit with and without an alpha mask, palettes."""
+    r = np.random.default_rng(20261226)
+    w, h = 13, 5
+    out = []
+    v16 = r.integers(0, 65536, (h, w))
+    out.append(("rgb555_13x5.bmp", "16-bit, no compression (RGB555)", bmpfile.bmp_bytes(v16, 16)))
+    out.append(("rgb555_bitfields_13x5.bmp", "16-bit, BI_BITFIELDS 555", bmpfile.bmp_bytes(
+        v16, 16, compression=3, masks=[0x7C00, 0x03E0, 0x001F])))
+    out.append(("rgb565_bitfields_13x5.bmp", "16-bit, BI_BITFIELDS 565", bmpfile.bmp_bytes(
+        v16, 16, compression=3, masks=[0xF800, 0x07E0, 0x001F])))
+    out.append(("rgb565_topdown_13x5.bmp", "16-bit, BI_BITFIELDS 565, rows top-down", bmpfile.bmp_bytes(
+        v16, 16, compression=3, masks=[0xF800, 0x07E0, 0x001F], topdown=True)))
+    v32 = r.integers(0, 256, (h, w, 4))
+    out.append(("bgr32_13x5.bmp", "32-bit, no compression (the fourth byte unused)", bmpfile.bmp_bytes(v32, 32)))
+    out.append(("bgr32_bitfields_13x5.bmp", "32-bit, BI_BITFIELDS without alpha", bmpfile.bmp_bytes(
+        v32, 32, compression=3, masks=[0xFF0000, 0xFF00, 0xFF])))
+    out.append(("bgra32_v4_13x5.bmp", "32-bit, BITMAPV4HEADER with an alpha mask", bmpfile.bmp_bytes(
+        v32, 32, compression=3, masks=[0xFF0000, 0xFF00, 0xFF, 0xFF000000], header=108)))
+    for bpp, n in ((1, 2), (4, 16), (8, 256)):
+        pal = [tuple(int(c) for c in r.integers(0, 256, 3)) for _ in range(n)]
+        out.append((f"pal{bpp}_13x5.bmp", f"{bpp}-bit palette", bmpfile.bmp_bytes(r.integers(0, n, (h, w)), bpp, palette=pal)))
+    return out
+
+
+def export_bmp():
+    records = []
+    for name, note, data in bmp_cases():
+        path = os.path.join(BMP_DIR, name)
+        write_bytes(path, data)
+        rec = {"name": name, "file": rel(path), "content": note, "writer": "oracle",
+               "file_bytes": len(data), "file_sha256": sha256(data)}
+        rec.update(reads(path))
+        assert rec["gray"] is not None and rec["color_gray"] is not None, name
+        records.append(rec)
+    return records
+
+
 def export_pnm():
     records = []
     for name, note, data in pnm_cases():
@@ -778,7 +818,7 @@ def export_pnm():
 
 def export():
     cv2.setNumThreads(1)
-    for d in (JPEG_DIR, PNG_DIR, PNM_DIR):  # this stage's folders: nothing stale stays
+    for d in (JPEG_DIR, PNG_DIR, PNM_DIR, BMP_DIR):  # this stage's folders: nothing stale stays
         shutil.rmtree(d, ignore_errors=True)
     cases = export_jpeg()
     fixtures = fixture_jpegs()
@@ -816,8 +856,18 @@ def export():
         "licence": LICENCE,
         "cases": pnms,
     })
+    bmps = export_bmp()
+    write_json(os.path.join(GOLDEN, "bmp_read.json"), {
+        "opencv": cv2.__version__,
+        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
+                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
+                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
+        "small": SMALL,
+        "licence": LICENCE,
+        "cases": bmps,
+    })
     n, missing, differ = png_fixture_coverage()
     total = sum(r["file_bytes"] for r in cases)
     print(f"oracle: reads: {len(cases)} JPEGs ({total} bytes), {len(fixtures)} fixture JPEGs, "
-          f"{len(unsupported)} unsupported, {len(pngs)} PNGs, {len(pnms)} PGM/PPMs; gray.json covers IMREAD_GRAYSCALE of "
+          f"{len(unsupported)} unsupported, {len(pngs)} PNGs, {len(pnms)} PGM/PPMs, {len(bmps)} BMPs; gray.json covers IMREAD_GRAYSCALE of "
           f"{n - len(missing)} of {n} PNG fixtures ({len(differ)} differ from cvtColor)", file=sys.stderr)
