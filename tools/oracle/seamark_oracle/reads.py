@@ -790,10 +790,12 @@ def bmp_cases():
     return out
 
 
-def export_bmp():
+def export_files(cases, directory):
+    """Writes each (file name, note, bytes) case into `directory`: its record with both reads
+    (every case one that OpenCV reads)."""
     records = []
-    for name, note, data in bmp_cases():
-        path = os.path.join(BMP_DIR, name)
+    for name, note, data in cases:
+        path = os.path.join(directory, name)
         write_bytes(path, data)
         rec = {"name": name, "file": rel(path), "content": note, "writer": "oracle",
                "file_bytes": len(data), "file_sha256": sha256(data)}
@@ -803,17 +805,22 @@ def export_bmp():
     return records
 
 
-def export_pnm():
-    records = []
-    for name, note, data in pnm_cases():
-        path = os.path.join(PNM_DIR, name)
-        write_bytes(path, data)
-        rec = {"name": name, "file": rel(path), "content": note, "writer": "oracle",
-               "file_bytes": len(data), "file_sha256": sha256(data)}
-        rec.update(reads(path))
-        assert rec["gray"] is not None and rec["color_gray"] is not None, name
-        records.append(rec)
-    return records
+def write_reads_golden(name, cases, with_decoders=False, more=None):
+    """A reads golden: OpenCV's version (and its decoders' libraries), what each read is, the
+    cases, then `more` (further lists of cases)."""
+    head = {"opencv": cv2.__version__}
+    if with_decoders:
+        head["decoders"] = decoders()
+    write_json(os.path.join(GOLDEN, name), {
+        **head,
+        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
+                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
+                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
+        "small": SMALL,
+        "licence": LICENCE,
+        "cases": cases,
+        **(more or {}),
+    })
 
 
 def export():
@@ -823,49 +830,14 @@ def export():
     cases = export_jpeg()
     fixtures = fixture_jpegs()
     unsupported = export_unsupported()
-    write_json(os.path.join(GOLDEN, "jpeg.json"), {
-        "opencv": cv2.__version__,
-        "decoders": decoders(),
-        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
-                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
-                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
-        "small": SMALL,
-        "licence": LICENCE,
-        "cases": cases,
-        "fixtures": fixtures,
-        "unsupported": unsupported,
-    })
+    write_reads_golden("jpeg.json", cases, with_decoders=True,
+                       more={"fixtures": fixtures, "unsupported": unsupported})
     pngs = export_png()
-    write_json(os.path.join(GOLDEN, "png_read.json"), {
-        "opencv": cv2.__version__,
-        "decoders": decoders(),
-        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
-                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
-                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
-        "small": SMALL,
-        "licence": LICENCE,
-        "cases": pngs,
-    })
-    pnms = export_pnm()
-    write_json(os.path.join(GOLDEN, "pnm_read.json"), {
-        "opencv": cv2.__version__,
-        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
-                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
-                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
-        "small": SMALL,
-        "licence": LICENCE,
-        "cases": pnms,
-    })
-    bmps = export_bmp()
-    write_json(os.path.join(GOLDEN, "bmp_read.json"), {
-        "opencv": cv2.__version__,
-        "reads": {"gray": "cv2.imread(path, cv2.IMREAD_GRAYSCALE)",
-                  "color_gray": "cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)",
-                  "bgr_sha256": "sha256 of cv2.imread(path, cv2.IMREAD_COLOR)"},
-        "small": SMALL,
-        "licence": LICENCE,
-        "cases": bmps,
-    })
+    write_reads_golden("png_read.json", pngs, with_decoders=True)
+    pnms = export_files(pnm_cases(), PNM_DIR)
+    write_reads_golden("pnm_read.json", pnms)
+    bmps = export_files(bmp_cases(), BMP_DIR)
+    write_reads_golden("bmp_read.json", bmps)
     n, missing, differ = png_fixture_coverage()
     total = sum(r["file_bytes"] for r in cases)
     print(f"oracle: reads: {len(cases)} JPEGs ({total} bytes), {len(fixtures)} fixture JPEGs, "
