@@ -425,23 +425,22 @@ fn decode_pixels(bytes: &[u8], format: Format, read: Read) -> Result<GrayImage, 
 /// (found with the oracle's reads: every pixel of `bmp_read/bgra32_v4_13x5.bmp` is the truncated
 /// sum, where the same pixels without the alpha mask are rounded).
 fn bmp_alpha_gray(img: &image::RgbaImage) -> GrayImage {
-    const CR: u32 = 4899;
-    const CG: u32 = 9617;
-    const CB: u32 = (1 << 14) - CR - CG;
     GrayImage::from_fn(img.width(), img.height(), |x, y| {
         let [r, g, b, _] = img.get_pixel(x, y).0.map(u32::from);
         image::Luma([((b * CB + g * CG + r * CR) >> 14) as u8])
     })
 }
 
+/// The weights of OpenCV's own decoders' colour → gray ([`icv_gray`], [`bmp_alpha_gray`]).
+const CR: u32 = 4899;
+const CG: u32 = 9617;
+const CB: u32 = (1 << 14) - CR - CG;
+
 /// OpenCV's own decoders' colour → gray (`icvCvt_BGR2Gray_8u_C3C1R` and its BGRA / 16-bit
 /// siblings, imgcodecs/src/utils.cpp): weights `cR = round(0.299·2¹⁴) = 4899`, `cG = 9617`,
 /// `cB = 2¹⁴ − cR − cG = 1868`, rounded; 16-bit samples are reduced to their high byte first and
 /// gray images pass unchanged.
 fn icv_gray(img: &image::DynamicImage) -> GrayImage {
-    const CR: u32 = 4899;
-    const CG: u32 = 9617;
-    const CB: u32 = (1 << 14) - CR - CG;
     let weigh = |r: u32, g: u32, b: u32| ((b * CB + g * CG + r * CR + (1 << 13)) >> 14) as u8;
     let (w, h) = (img.width(), img.height());
     use image::DynamicImage as D;
